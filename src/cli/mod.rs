@@ -1,0 +1,154 @@
+//! The command line (clap). Each subcommand lives in its own module; this one parses and
+//! dispatches. Exit codes: 0 success, 2 bad input or usage, 1 anything else.
+
+mod skeleton_cmd;
+mod solve_cmd;
+
+use std::ffi::OsString;
+use std::path::{Path, PathBuf};
+
+use clap::{Parser, Subcommand};
+
+use crate::error::{Error, InputError, Result};
+use crate::solve::{RootDepth, RootPlan};
+
+#[derive(Debug, Parser)]
+#[command(
+    name = "celcap",
+    version,
+    about = "Hand-drawn (cel) animation to 3D skeletal motion"
+)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Solve 2D keypoints into 3D joint positions (celcap-positions/1).
+    Solve(solve_cmd::SolveArgs),
+    /// List, show and check skeleton plugins.
+    #[command(subcommand)]
+    Skeleton(skeleton_cmd::SkeletonCmd),
+}
+
+/// Parses the arguments and runs the command.
+pub fn run<I, T>(args: I) -> Result<()>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion) {
+                print!("{e}");
+                return Ok(());
+            }
+            // clap's own message names the argument; exit 2 as for any usage error.
+            let msg = e.to_string();
+            let msg = msg.trim_start_matches("error: ").trim_end();
+            return Err(InputError::new(msg.to_string()).into());
+        }
+    };
+    match cli.command {
+        Command::Solve(a) => solve_cmd::run(&a),
+        Command::Skeleton(c) => skeleton_cmd::run(&c),
+    }
+}
+
+/// Parses a root-depth strategy: `manual[:Z]`, `contact:JOINT`, `velocity`, `scale[:DISTANCE]`.
+pub fn parse_root_depth(
+    spec: &str,
+    skeleton: &crate::skeleton::Skeleton,
+) -> Result<RootPlan, InputError> {
+    let (name, arg) = match spec.split_once(':') {
+        Some((n, a)) => (n, Some(a)),
+        None => (spec, None),
+    };
+    let number = |a: Option<&str>, default: f64| -> Result<f64, InputError> {
+        match a {
+            None => Ok(default),
+            Some(s) => s
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| InputError::new(format!("--root-depth: '{s}' is not a number"))),
+        }
+    };
+    let strategy = match name {
+        "manual" => RootDepth::Manual {
+            z: number(arg, 0.0)?,
+        },
+        "velocity" => RootDepth::Velocity,
+        "scale" => RootDepth::Scale {
+            distance: number(arg, 10.0 * skeleton.rest_span().max(1e-9))?,
+        },
+        "contact" => {
+            let joint = match arg {
+                Some(j) => skeleton.index_of(j).ok_or_else(|| {
+                    InputError::new(format!(
+                        "--root-depth contact:{j}: the skeleton '{}' has no joint '{j}'",
+                        skeleton.id
+                    ))
+                })?,
+                None => *skeleton.contacts.first().ok_or_else(|| {
+                    InputError::new("--root-depth contact: name a joint (contact:JOINT); the skeleton declares no contacts")
+                })?,
+            };
+            RootDepth::Contact { joint }
+        }
+        other => {
+            return Err(InputError::new(format!(
+                "--root-depth: unknown strategy '{other}' (manual[:Z], contact[:JOINT], velocity, scale[:DISTANCE])"
+            )))
+        }
+    };
+    Ok(RootPlan::uniform(strategy))
+}
+
+/// Writes a file atomically: a temporary file beside it, flushed and synced, then renamed over.
+/// What was there stays intact if anything fails.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    use std::io::Write;
+    let dir = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    let name = path
+        .file_name()
+        .ok_or_else(|| InputError::new(format!("{}: not a file name", path.display())))?;
+    let mut tmp = PathBuf::from(dir);
+    tmp.push(format!(
+        ".{}.tmp{}",
+        name.to_string_lossy(),
+        std::process::id()
+    ));
+    let result = (|| -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)?;
+        Ok(())
+    })();
+    if let Err(e) = result {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(Error::io(path, e));
+    }
+    Ok(())
+}
+
+/// Writes to a file, or to stdout for `-`/none.
+pub fn write_output(out: Option<&Path>, text: &str) -> Result<()> {
+    match out {
+        Some(p) if p != Path::new("-") => write_atomic(p, text.as_bytes()),
+        _ => {
+            use std::io::Write;
+            let mut so = std::io::stdout().lock();
+            so.write_all(text.as_bytes())
+                .and_then(|_| so.flush())
+                .map_err(|e| Error::io("<stdout>", e))
+        }
+    }
+}

@@ -1,0 +1,39 @@
+//! Files in and out. Every reader names the file in its errors and never panics on bad input.
+
+pub mod keypoints;
+pub mod positions;
+
+use std::path::Path;
+
+use crate::error::{Error, InputError};
+
+/// Largest skeleton file read, in bytes: a guard against hostile input.
+pub const MAX_FILE_BYTES: u64 = 64 * 1024 * 1024;
+
+/// Reads a text file with a size limit, naming it in every error.
+pub fn read_text(path: &Path) -> Result<String, Error> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if meta.len() > MAX_FILE_BYTES {
+        return Err(InputError::new(format!(
+            "file is too large ({} bytes; at most {MAX_FILE_BYTES})",
+            meta.len()
+        ))
+        .in_file(path)
+        .into());
+    }
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    String::from_utf8(bytes).map_err(|e| {
+        InputError::new(format!(
+            "not UTF-8 text (invalid byte at offset {})",
+            e.utf8_error().valid_up_to()
+        ))
+        .in_file(path)
+        .into()
+    })
+}
+
+/// Reads and checks a celcap-keypoints/1 file.
+pub fn read_keypoints(path: &Path) -> Result<keypoints::KeypointsFile, Error> {
+    let src = read_text(path)?;
+    keypoints::parse(&src).map_err(|e| e.in_file(path).into())
+}

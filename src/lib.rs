@@ -1,0 +1,14 @@
+//! celcap: hand-drawn (cel) animation to 3D skeletal motion.
+//!
+//! Layers: [`solve`] (the paper's maths, no I/O) and [`skeleton`] (the model and its plugins) at
+//! the bottom; [`formats`] reads and writes files; the command line sits on top.
+
+pub mod cli;
+pub mod error;
+pub mod formats;
+pub mod guard;
+pub mod skeleton;
+pub mod solve;
+pub mod synth;
+
+pub use error::{Error, InputError, Result};

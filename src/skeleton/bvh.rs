@@ -1,0 +1,304 @@
+//! Skeletons (and motion) from BVH files, read with bvh_anim.
+//!
+//! The skeleton is the BVH hierarchy: every ROOT/JOINT becomes a joint with its OFFSET as the rest
+//! offset; End Sites are not joints. A file whose MOTION section is missing or broken still gives
+//! its skeleton. bvh_anim panics on some malformed input: every call into it is guarded.
+
+use glam::{DMat3, DVec3};
+
+use super::{Skeleton, SkeletonPlugin};
+use crate::error::InputError;
+use crate::guard::guard;
+
+/// One rotation or translation channel of a joint.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Channel {
+    PosX,
+    PosY,
+    PosZ,
+    RotX,
+    RotY,
+    RotZ,
+}
+
+/// A BVH file read in full: its skeleton, each joint's channels and the motion.
+#[derive(Debug, Clone)]
+pub struct BvhData {
+    pub skeleton: Skeleton,
+    /// Per joint (skeleton order), its channels in file order with their index in a frame row.
+    pub channels: Vec<Vec<(Channel, usize)>>,
+    /// Seconds per frame.
+    pub frame_time: f64,
+    /// One row of channel values per frame.
+    pub frames: Vec<Vec<f64>>,
+    /// Why the motion could not be read, when it could not (the skeleton is still good).
+    pub motion_error: Option<String>,
+}
+
+fn load_error(e: &bvh_anim::errors::LoadError) -> InputError {
+    let line = e.line();
+    let mut msg = e.to_string();
+    if msg.is_empty() {
+        msg = "malformed BVH".into();
+    }
+    InputError::new(format!("not a valid BVH file: {msg}")).at(line, None)
+}
+
+fn parse_raw(src: &str) -> Result<bvh_anim::Bvh, InputError> {
+    let owned = src.to_string();
+    match guard(move || bvh_anim::from_str(&owned)) {
+        None => Err(InputError::new(
+            "not a valid BVH file (the BVH reader gave up on it)",
+        )),
+        Some(Err(e)) => Err(load_error(&e)),
+        Some(Ok(b)) => Ok(b),
+    }
+}
+
+/// The hierarchy part of a BVH text, with an empty motion section, so a file with a broken
+/// motion still gives its skeleton.
+fn hierarchy_only(src: &str) -> String {
+    let head = match src.find("MOTION") {
+        Some(i) => &src[..i],
+        None => src,
+    };
+    format!(
+        "{}\nMOTION\nFrames: 0\nFrame Time: 0.0333333\n",
+        head.trim_end()
+    )
+}
+
+/// Reads a BVH file from text. `id` names the skeleton (usually the file stem).
+pub fn parse(src: &str, id: &str) -> Result<BvhData, InputError> {
+    if !src.trim_start().starts_with("HIERARCHY") {
+        return Err(
+            InputError::new("not a BVH file: it must start with HIERARCHY").at(Some(1), None),
+        );
+    }
+    if src.matches("HIERARCHY").count() > 1 {
+        return Err(InputError::new(
+            "not a valid BVH file: HIERARCHY appears twice",
+        ));
+    }
+    let (bvh, motion_error) = match parse_raw(src) {
+        Ok(b) => (b, None),
+        Err(full) => match parse_raw(&hierarchy_only(src)) {
+            Ok(b) => (b, Some(full.to_string())),
+            Err(_) => return Err(full),
+        },
+    };
+    from_bvh(&bvh, id, motion_error)
+}
+
+fn from_bvh(
+    bvh: &bvh_anim::Bvh,
+    id: &str,
+    motion_error: Option<String>,
+) -> Result<BvhData, InputError> {
+    let mut tree = Vec::new();
+    let mut channels_by_file = Vec::new();
+    let joints: Vec<_> = bvh.joints().collect();
+    if joints.is_empty() {
+        return Err(InputError::new("the BVH hierarchy has no joints"));
+    }
+    let names: Vec<String> = joints.iter().map(|j| j.data().name().to_string()).collect();
+    for j in &joints {
+        let d = j.data();
+        let o = d.offset();
+        let parent = d.parent_index().map(|p| names[p].clone());
+        tree.push((
+            names[d.index()].clone(),
+            parent,
+            DVec3::new(o.x as f64, o.y as f64, o.z as f64),
+        ));
+        let ch: Vec<(Channel, usize)> = d
+            .channels()
+            .iter()
+            .map(|c| {
+                use bvh_anim::ChannelType as T;
+                let k = match c.channel_type() {
+                    T::PositionX => Channel::PosX,
+                    T::PositionY => Channel::PosY,
+                    T::PositionZ => Channel::PosZ,
+                    T::RotationX => Channel::RotX,
+                    T::RotationY => Channel::RotY,
+                    T::RotationZ => Channel::RotZ,
+                };
+                (k, c.motion_index())
+            })
+            .collect();
+        channels_by_file.push(ch);
+    }
+    let mut skeleton = Skeleton::from_tree(id, &tree)?;
+    skeleton.description = format!("from the BVH hierarchy of {id}");
+    // Feet as contacts and Left/Right pairs, found by name.
+    for (i, j) in skeleton.joints.iter().enumerate() {
+        let n = j.name.to_lowercase();
+        let is_leaf = !skeleton.joints.iter().any(|k| k.parent == Some(i));
+        if (n.contains("foot") || n.contains("ankle") || n.contains("toe")) && is_leaf {
+            skeleton.contacts.push(i);
+        }
+    }
+    for (i, j) in skeleton.joints.iter().enumerate() {
+        for (pre, other) in [("Left", "Right"), ("left", "right"), ("L", "R")] {
+            if let Some(rest) = j.name.strip_prefix(pre) {
+                if let Some(k) = skeleton.index_of(&format!("{other}{rest}")) {
+                    skeleton.mirror_pairs.push((i, k));
+                    break;
+                }
+            }
+        }
+    }
+    skeleton.validate()?;
+    // Map file order to skeleton order (from_tree may reorder).
+    let mut channels = vec![Vec::new(); skeleton.len()];
+    for (fi, name) in names.iter().enumerate() {
+        let si = skeleton.index_of(name).unwrap_or(fi);
+        channels[si] = std::mem::take(&mut channels_by_file[fi]);
+    }
+    let frames: Vec<Vec<f64>> = if motion_error.is_some() {
+        Vec::new()
+    } else {
+        bvh.frames()
+            .map(|f| f.as_slice().iter().map(|&v| v as f64).collect())
+            .collect()
+    };
+    let frame_time = bvh.frame_time().as_secs_f64();
+    Ok(BvhData {
+        skeleton,
+        channels,
+        frame_time: if frame_time > 0.0 && frame_time.is_finite() {
+            frame_time
+        } else {
+            1.0 / 30.0
+        },
+        frames,
+        motion_error,
+    })
+}
+
+impl BvhData {
+    pub fn frame_count(&self) -> usize {
+        self.frames.len()
+    }
+
+    /// World positions of every joint in one frame (forward kinematics): local transform =
+    /// translate(offset + position channels) * rotations in channel order.
+    pub fn world_positions(&self, frame: usize) -> Vec<DVec3> {
+        let row = &self.frames[frame];
+        let n = self.skeleton.len();
+        let mut rot = vec![DMat3::IDENTITY; n];
+        let mut pos = vec![DVec3::ZERO; n];
+        for j in 0..n {
+            let mut t = self.skeleton.joints[j].offset;
+            let mut r = DMat3::IDENTITY;
+            for &(c, k) in &self.channels[j] {
+                let v = row.get(k).copied().unwrap_or(0.0);
+                match c {
+                    Channel::PosX => t.x += v,
+                    Channel::PosY => t.y += v,
+                    Channel::PosZ => t.z += v,
+                    Channel::RotX => r *= DMat3::from_rotation_x(v.to_radians()),
+                    Channel::RotY => r *= DMat3::from_rotation_y(v.to_radians()),
+                    Channel::RotZ => r *= DMat3::from_rotation_z(v.to_radians()),
+                }
+            }
+            match self.skeleton.joints[j].parent {
+                None => {
+                    rot[j] = r;
+                    pos[j] = t;
+                }
+                Some(p) => {
+                    rot[j] = rot[p] * r;
+                    pos[j] = pos[p] + rot[p] * t;
+                }
+            }
+        }
+        pos
+    }
+}
+
+/// A skeleton plugin backed by a BVH file's text.
+pub struct BvhPlugin {
+    pub id: String,
+    pub origin: String,
+    pub source: String,
+}
+
+impl SkeletonPlugin for BvhPlugin {
+    fn id(&self) -> &str {
+        &self.id
+    }
+    fn origin(&self) -> String {
+        self.origin.clone()
+    }
+    fn skeleton(&self) -> Result<Skeleton, InputError> {
+        parse(&self.source, &self.id)
+            .map(|d| d.skeleton)
+            .map_err(|e| e.in_file(&self.origin))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TINY: &str = "HIERARCHY
+ROOT Hips
+{
+\tOFFSET 0 0 0
+\tCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+\tJOINT Spine
+\t{
+\t\tOFFSET 0 1 0
+\t\tCHANNELS 3 Zrotation Xrotation Yrotation
+\t\tJOINT Zero
+\t\t{
+\t\t\tOFFSET 0 0 0
+\t\t\tCHANNELS 3 Zrotation Xrotation Yrotation
+\t\t\tEnd Site
+\t\t\t{
+\t\t\t\tOFFSET 0 1 0
+\t\t\t}
+\t\t}
+\t}
+}
+MOTION
+Frames: 2
+Frame Time: 0.04
+0 0 0 0 0 0 90 0 0 0 0 0
+1 2 3 0 0 0 0 0 0 0 0 0
+";
+
+    #[test]
+    fn reads_skeleton_and_motion() {
+        let d = parse(TINY, "tiny").unwrap();
+        assert_eq!(d.skeleton.len(), 3);
+        assert_eq!(d.frame_count(), 2);
+        assert!((d.frame_time - 0.04).abs() < 1e-6);
+        let p = d.world_positions(0);
+        // Spine rotated 90 degrees about z: its child offset (0,1,0) -> (-1,0,0)... the child
+        // Zero has a zero offset, so it sits on the spine joint.
+        assert!((p[1] - DVec3::new(0.0, 1.0, 0.0)).length() < 1e-9);
+        let p = d.world_positions(1);
+        assert!((p[0] - DVec3::new(1.0, 2.0, 3.0)).length() < 1e-9);
+    }
+
+    #[test]
+    fn broken_motion_still_gives_the_skeleton() {
+        let broken = TINY.replace("1 2 3 0 0 0", "1 2 x 0 0");
+        let d = parse(&broken, "tiny").unwrap();
+        assert_eq!(d.skeleton.len(), 3);
+        assert!(d.motion_error.is_some());
+        let none = TINY.split("MOTION").next().unwrap();
+        let d = parse(none, "tiny").unwrap();
+        assert_eq!(d.skeleton.len(), 3);
+    }
+
+    #[test]
+    fn hostile_input_is_an_error() {
+        assert!(parse("HIERARCHY\nHIERARCHY\n", "x").is_err());
+        assert!(parse("HIERARCHY\nROOT\n", "x").is_err());
+        assert!(parse("garbage", "x").is_err());
+    }
+}

@@ -1,0 +1,253 @@
+//! The orthographic scale: from three points on a rigid part (eq. 6-11) and the bound from every
+//! bone (Taylor 2000).
+//!
+//! In pixels per unit (ppu): a bone of length r cannot be drawn longer than r * ppu, so
+//! ppu >= |Δuv| / r for every bone of every frame: a lower bound on ppu, reached by any bone that
+//! lies parallel to the image plane.
+
+use glam::DVec2;
+
+use super::{FrameObs, Scales};
+use crate::skeleton::Skeleton;
+
+/// Candidate ppu values from three clicked points on a rigid part. `uv` are the pixels of the
+/// triple (a, b, c), `r` the rest distances (a-b, b-c, c-a). With exact clicks the true scale is one
+/// of the (usually two) candidates; with noisy clicks whose quadratic has no real root the vertex
+/// (the least-violating value) is returned. Candidates are sorted, smallest ppu first.
+pub fn scale_candidates_from_triple(uv: [DVec2; 3], r: [f64; 3]) -> Vec<f64> {
+    let a2 = (uv[0] - uv[1]).length_squared();
+    let b2 = (uv[1] - uv[2]).length_squared();
+    let c2 = (uv[2] - uv[0]).length_squared();
+    let (r1, r2, r3) = (r[0] * r[0], r[1] * r[1], r[2] * r[2]);
+    if !(a2.is_finite() && b2.is_finite() && c2.is_finite()) || r1 <= 0.0 || r2 <= 0.0 {
+        return Vec::new();
+    }
+    let k = r3 - r1 - r2;
+    let m = a2 + b2 - c2;
+    // (4AB - M^2) t^2 - (4(A r2^2 + B r1^2) + 2KM) t + (4 r1^2 r2^2 - K^2) = 0, t = s^2 = 1/ppu^2.
+    let qa = 4.0 * a2 * b2 - m * m;
+    let qb = -(4.0 * (a2 * r2 + b2 * r1) + 2.0 * k * m);
+    let qc = 4.0 * r1 * r2 - k * k;
+    let scale = (a2 * b2).sqrt().max(1e-300);
+    // A triangle seen edge-on (qa ~ 0 relative to its size) gives no answer.
+    if qa.abs() <= 1e-9 * scale * scale {
+        return Vec::new();
+    }
+    let disc = qb * qb - 4.0 * qa * qc;
+    let mut ts = Vec::new();
+    if disc >= 0.0 {
+        let sq = disc.sqrt();
+        // Numerically stable roots.
+        let q = -0.5 * (qb + qb.signum() * sq);
+        if q != 0.0 {
+            ts.push(q / qa);
+            ts.push(qc / q);
+        } else {
+            ts.push(-qb / (2.0 * qa));
+        }
+    } else {
+        ts.push(-qb / (2.0 * qa));
+    }
+    let mut out: Vec<f64> = ts
+        .into_iter()
+        .filter(|t| t.is_finite() && *t > 0.0)
+        .map(|t| 1.0 / t.sqrt())
+        .filter(|p| p.is_finite())
+        .collect();
+    out.sort_by(f64::total_cmp);
+    out.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());
+    out
+}
+
+/// The lower bound on the global ppu from one frame: max over clicked bones of |Δuv| / (r k),
+/// k the bone's segment factor (so the bound is on the global scale). `None` if no bone with a
+/// non-zero length has both ends clicked.
+pub fn scale_bound(skeleton: &Skeleton, obs: &FrameObs, segment_factors: &[f64]) -> Option<f64> {
+    let mut best: Option<f64> = None;
+    for j in skeleton.bones() {
+        if let Some(b) = bone_ratio(skeleton, obs, segment_factors, j) {
+            best = Some(best.map_or(b, |x: f64| x.max(b)));
+        }
+    }
+    best
+}
+
+/// |Δuv| / (r k) for one bone, when both its ends are clicked and it has a length.
+pub fn bone_ratio(
+    skeleton: &Skeleton,
+    obs: &FrameObs,
+    segment_factors: &[f64],
+    joint: usize,
+) -> Option<f64> {
+    let p = skeleton.joints[joint].parent?;
+    let a = obs.points.get(joint).copied().flatten()?;
+    let b = obs.points.get(p).copied().flatten()?;
+    let r = skeleton.bone_length(joint);
+    let k = skeleton.joints[joint]
+        .segment
+        .and_then(|s| segment_factors.get(s).copied())
+        .unwrap_or(1.0);
+    if r <= 0.0 || k <= 0.0 {
+        return None;
+    }
+    let v = (a - b).length() / (r * k);
+    v.is_finite().then_some(v)
+}
+
+/// What the shot says about its scale.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ScaleEstimate {
+    /// The estimate of the global ppu (none if nothing was clicked).
+    pub pixels_per_unit: Option<f64>,
+    /// The bound over the whole shot.
+    pub bound: Option<f64>,
+    /// Per frame: the bound from that frame.
+    pub frame_bounds: Vec<Option<f64>>,
+    /// Per frame: the three-point estimate (candidates chosen with the shot's bound), if any.
+    pub frame_triples: Vec<Option<f64>>,
+    /// Per segment: the estimated factor (1 where nothing says otherwise).
+    pub segments: Vec<f64>,
+}
+
+fn median(v: &mut [f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
+/// Picks one candidate: those not below `bound` (with a tolerance for noise), the one closest to
+/// it; else the largest.
+pub fn choose_candidate(cands: &[f64], bound: Option<f64>, tol: f64) -> Option<f64> {
+    match bound {
+        Some(b) => cands
+            .iter()
+            .copied()
+            .filter(|&c| c >= b * (1.0 - tol))
+            .min_by(|x, y| (x - b).abs().total_cmp(&(y - b).abs()))
+            .or_else(|| cands.iter().copied().reduce(f64::max)),
+        None => cands.iter().copied().reduce(f64::max),
+    }
+}
+
+/// Estimates the global scale and the segment factors from a whole shot: the three-point rule on
+/// every rigid triple of every frame, each root chosen with the shot's bound, then the median;
+/// without triples, the bound itself. A segment's factor is raised above 1 only when its bones
+/// are drawn longer than the global scale allows.
+pub fn estimate_scales(skeleton: &Skeleton, frames: &[FrameObs]) -> ScaleEstimate {
+    let ones = vec![1.0; skeleton.segments.len()];
+    let frame_bounds: Vec<Option<f64>> = frames
+        .iter()
+        .map(|f| scale_bound(skeleton, f, &ones))
+        .collect();
+    let bound = frame_bounds.iter().flatten().copied().reduce(f64::max);
+    let triples = skeleton.all_rigid_triples();
+    let lengths: Vec<[f64; 3]> = triples
+        .iter()
+        .map(|&t| skeleton.triple_lengths(t))
+        .collect();
+    let mut frame_triples = Vec::with_capacity(frames.len());
+    let mut all = Vec::new();
+    for f in frames {
+        let mut mine = Vec::new();
+        for (t, r) in triples.iter().zip(&lengths) {
+            // Only triples inside one segment (or the global scale) measure the global scale.
+            let seg = skeleton.joints[t[1]].segment;
+            if skeleton.joints[t[2]].segment != seg {
+                continue;
+            }
+            let pts = [f.points[t[0]], f.points[t[1]], f.points[t[2]]];
+            let (Some(a), Some(b), Some(c)) = (pts[0], pts[1], pts[2]) else {
+                continue;
+            };
+            let cands = scale_candidates_from_triple([a, b, c], *r);
+            if let Some(c) = choose_candidate(&cands, bound, 0.02) {
+                mine.push(c);
+            }
+        }
+        let m = median(&mut mine);
+        if let Some(m) = m {
+            all.push(m);
+        }
+        frame_triples.push(m);
+    }
+    let from_triples = median(&mut all);
+    let pixels_per_unit = match (from_triples, bound) {
+        // The bound is a hard floor for exact clicks; a triple estimate below it is noise.
+        (Some(t), Some(b)) => Some(t.max(b)),
+        (t, b) => t.or(b),
+    };
+    let mut segments = ones.clone();
+    if let Some(ppu) = pixels_per_unit {
+        for (si, seg) in skeleton.segments.iter().enumerate() {
+            let mut worst: Option<f64> = None;
+            for f in frames {
+                for &j in &seg.bones {
+                    if let Some(v) = bone_ratio(skeleton, f, &ones, j) {
+                        worst = Some(worst.map_or(v, |w: f64| w.max(v)));
+                    }
+                }
+            }
+            if let Some(w) = worst {
+                segments[si] = (w / ppu).max(1.0);
+            }
+        }
+    }
+    ScaleEstimate {
+        pixels_per_unit,
+        bound,
+        frame_bounds,
+        frame_triples,
+        segments,
+    }
+}
+
+impl ScaleEstimate {
+    /// The scales to solve with: the user's values where given, else the estimate.
+    pub fn scales(&self, user_ppu: Option<f64>, user_segments: &[Option<f64>]) -> Option<Scales> {
+        let ppu = user_ppu.or(self.pixels_per_unit)?;
+        let segments = self
+            .segments
+            .iter()
+            .enumerate()
+            .map(|(i, &e)| user_segments.get(i).copied().flatten().unwrap_or(e))
+            .collect();
+        Some(Scales {
+            pixels_per_unit: ppu,
+            segments,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    #[test]
+    fn triple_recovers_the_scale_of_a_tilted_triangle() {
+        let p = [
+            DVec3::new(0.0, 0.0, 0.0),
+            DVec3::new(0.3, 0.5, 0.4),
+            DVec3::new(-0.2, 0.9, -0.3),
+        ];
+        let ppu = 37.5;
+        let uv = p.map(|q| DVec2::new(q.x * ppu + 100.0, -q.y * ppu + 200.0));
+        let r = [
+            p[0].distance(p[1]),
+            p[1].distance(p[2]),
+            p[2].distance(p[0]),
+        ];
+        let c = scale_candidates_from_triple(uv, r);
+        assert!(
+            c.iter().any(|&x| (x - ppu).abs() < 1e-6 * ppu),
+            "{c:?} should contain {ppu}"
+        );
+    }
+}

@@ -1,0 +1,84 @@
+//! Synthetic clicks from a known 3D motion: an orthographic view of 3D joints, with optional
+//! Gaussian click noise. Tests, the accuracy benchmark and the demo use it; no I/O.
+
+use glam::{DVec2, DVec3};
+
+use crate::skeleton::Skeleton;
+use crate::solve::{Depth, FrameObs, OrbitCamera};
+
+/// How to look at a motion.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct View {
+    pub camera: OrbitCamera,
+    /// Pixels per skeleton unit.
+    pub pixels_per_unit: f64,
+    /// Pixel where the view-frame origin lands.
+    pub center: DVec2,
+}
+
+/// The view frame of a point, in the camera's coordinates (x right, y up, z toward the viewer).
+pub fn to_view(view: &View, p: DVec3) -> DVec3 {
+    view.camera.view(p)
+}
+
+/// Projects a view-frame point to pixels (v down).
+pub fn to_pixel(view: &View, q: DVec3) -> DVec2 {
+    DVec2::new(
+        view.center.x + q.x * view.pixels_per_unit,
+        view.center.y - q.y * view.pixels_per_unit,
+    )
+}
+
+/// Clicks for one pose: every joint's pixel and every non-root joint's exact bit (from the
+/// noiseless view). `noise_px` is the standard deviation of the click error.
+pub fn observe(
+    skeleton: &Skeleton,
+    world: &[DVec3],
+    view: &View,
+    noise_px: f64,
+    rng: &mut Rng,
+) -> FrameObs {
+    let q: Vec<DVec3> = world.iter().map(|&p| to_view(view, p)).collect();
+    let mut o = FrameObs::empty(skeleton.len());
+    for j in 0..skeleton.len() {
+        let mut uv = to_pixel(view, q[j]);
+        if noise_px > 0.0 {
+            uv += DVec2::new(rng.gauss(), rng.gauss()) * noise_px;
+        }
+        o.points[j] = Some(uv);
+        if let Some(p) = skeleton.joints[j].parent {
+            o.depth[j] = Some(Depth::from_dz(q[j].z - q[p].z));
+        }
+    }
+    o
+}
+
+/// A small deterministic random generator (splitmix64), so tests and benchmarks repeat exactly.
+#[derive(Debug, Clone)]
+pub struct Rng(u64);
+
+impl Rng {
+    pub fn new(seed: u64) -> Rng {
+        Rng(seed ^ 0x9E37_79B9_7F4A_7C15)
+    }
+
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn uniform(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// Standard normal (Box-Muller).
+    pub fn gauss(&mut self) -> f64 {
+        let u1 = self.uniform().max(1e-300);
+        let u2 = self.uniform();
+        (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+}
