@@ -3,6 +3,7 @@
 
 mod skeleton_cmd;
 mod solve_cmd;
+mod synth_cmd;
 
 use std::ffi::OsString;
 use std::path::{Path, PathBuf};
@@ -27,6 +28,8 @@ pub struct Cli {
 pub enum Command {
     /// Solve 2D keypoints into 3D joint positions (celcap-positions/1).
     Solve(solve_cmd::SolveArgs),
+    /// Make 2D keypoints from a BVH motion seen from a chosen angle (tests, benchmarks, examples).
+    Synth(synth_cmd::SynthArgs),
     /// List, show and check skeleton plugins.
     #[command(subcommand)]
     Skeleton(skeleton_cmd::SkeletonCmd),
@@ -55,6 +58,7 @@ where
     match cli.command {
         Command::Solve(a) => solve_cmd::run(&a),
         Command::Skeleton(c) => skeleton_cmd::run(&c),
+        Command::Synth(a) => synth_cmd::run(&a),
     }
 }
 
