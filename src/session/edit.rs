@@ -84,7 +84,7 @@ impl Edit {
                     Some(m) => {
                         file.frames
                             .entry(*frame)
-                            .or_insert_with(FrameAnnotation::default)
+                            .or_default()
                             .joints
                             .insert(joint.clone(), *m);
                     }
@@ -97,10 +97,7 @@ impl Edit {
                 file.tidy(*frame);
             }
             Edit::Key { frame, new, .. } => {
-                file.frames
-                    .entry(*frame)
-                    .or_insert_with(FrameAnnotation::default)
-                    .key = *new;
+                file.frames.entry(*frame).or_default().key = *new;
                 file.tidy(*frame);
             }
             Edit::SegmentScale { segment, new, .. } => {
