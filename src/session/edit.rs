@@ -3,7 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::model::{FrameAnnotation, Interpolation, JointMark, RootRange, SessionFile};
+use super::model::{Interpolation, JointMark, RootRange, SessionFile};
 
 /// One change to a session. Each variant holds the old and the new value.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
