@@ -1,6 +1,6 @@
 //! YAML skeleton plugins (`format: celcap-skeleton/1`), documented in `docs/skeleton-plugins.md`.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -21,6 +21,10 @@ pub struct SkeletonFile {
     #[serde(default)]
     pub units: Option<String>,
     pub joints: Vec<JointEntry>,
+    /// Segments listed by name: the bones (named by their end joints) of each. An alternative to
+    /// the per-joint `segment` field; a bone may be in one segment only.
+    #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
+    pub segments: BTreeMap<String, Vec<String>>,
     #[serde(default)]
     pub rigid_triples: Vec<[String; 3]>,
     #[serde(default)]
@@ -104,6 +108,14 @@ pub fn build(file: &SkeletonFile, src: &str) -> Result<Skeleton, InputError> {
             .unwrap_or_default();
         let line = if name.is_empty() {
             None
+        } else if e.message.contains("duplicate") {
+            // Point at the second definition, the one to remove or rename.
+            let needle = format!("name: {name}");
+            src.lines()
+                .enumerate()
+                .filter(|(_, l)| l.contains(&needle))
+                .nth(1)
+                .map(|(i, _)| i + 1)
         } else {
             joint_line(src, &name)
         };
@@ -162,6 +174,33 @@ pub fn build(file: &SkeletonFile, src: &str) -> Result<Skeleton, InputError> {
                 });
                 segments.len() - 1
             });
+            segments[k].bones.push(j);
+            skel.joints[j].segment = Some(k);
+        }
+    }
+    for (name, bones) in &file.segments {
+        let k = *seg_index.entry(name.clone()).or_insert_with(|| {
+            segments.push(Segment {
+                name: name.clone(),
+                bones: Vec::new(),
+            });
+            segments.len() - 1
+        });
+        for b in bones {
+            let j = lookup(b, &format!("segment '{name}'"))?;
+            if skel.joints[j].parent.is_none() {
+                return Err(InputError::new(format!(
+                    "segment '{name}': '{b}' is the root, which ends no bone"
+                ))
+                .at(line_of(src, &format!("{name}:")), None));
+            }
+            if let Some(other) = skel.joints[j].segment {
+                return Err(InputError::new(format!(
+                    "segment '{name}': bone '{b}' is already in segment '{}'",
+                    segments[other].name
+                ))
+                .at(line_of(src, &format!("{name}:")), None));
+            }
             segments[k].bones.push(j);
             skel.joints[j].segment = Some(k);
         }
@@ -231,6 +270,7 @@ pub fn to_yaml(skel: &Skeleton) -> String {
                 bend: j.bend.map(round3),
             })
             .collect(),
+        segments: BTreeMap::new(),
         rigid_triples: skel
             .rigid_triples
             .iter()

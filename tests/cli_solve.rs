@@ -1,0 +1,154 @@
+//! The `celcap solve` command as a pipeline uses it.
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use serde_json::Value;
+
+fn celcap() -> Command {
+    Command::cargo_bin("celcap").unwrap()
+}
+
+#[test]
+fn solves_the_bundled_example_with_every_frame_and_index() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("p.json");
+    celcap()
+        .args([
+            "solve",
+            "sessions/example-keypoints.json",
+            "--skeleton",
+            "tests/data/jumping_jacks.bvh",
+            "-o",
+        ])
+        .arg(&out)
+        .assert()
+        .success()
+        .stderr(predicate::str::contains("0 bones clamped"));
+    let v: Value = serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let input: Value =
+        serde_json::from_str(&std::fs::read_to_string("sessions/example-keypoints.json").unwrap())
+            .unwrap();
+    assert_eq!(v["format"], "celcap-positions/1");
+    assert_eq!(v["units"], "skeleton");
+    let frames = v["frames"].as_array().unwrap();
+    assert_eq!(frames.len(), input["frames"].as_array().unwrap().len());
+    for (i, f) in frames.iter().enumerate() {
+        assert_eq!(f["index"], i);
+        assert_eq!(f["joints"].as_object().unwrap().len(), 31);
+    }
+}
+
+#[test]
+fn unclicked_joints_and_their_children_are_null() {
+    let dir = tempfile::tempdir().unwrap();
+    let kp = dir.path().join("k.json");
+    std::fs::write(
+        &kp,
+        r#"{"format":"celcap-keypoints/1","pixels_per_unit":100,
+            "frames":[{"index":0,"joints":{"Hips":[500,500],"Spine":[500,488]}},
+                      {"index":1,"joints":{"Hips":[500,500],"Chest":[500,470]}}]}"#,
+    )
+    .unwrap();
+    let out = celcap()
+        .args(["solve"])
+        .arg(&kp)
+        .args(["--skeleton", "human"])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let f0 = &v["frames"][0]["joints"];
+    assert!(f0["Spine"].is_array());
+    assert!(f0["Chest"].is_null() && f0["LeftHip"].is_null());
+    // Chest is clicked in frame 1 but its parent Spine is not: both absent.
+    let f1 = &v["frames"][1]["joints"];
+    assert!(f1["Spine"].is_null() && f1["Chest"].is_null());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(!text.contains("NaN") && !text.contains("inf"));
+}
+
+#[test]
+fn a_wrong_type_exits_2_naming_the_file_and_keeps_the_old_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let kp = dir.path().join("bad.json");
+    std::fs::write(&kp, "{\"format\":\"celcap-keypoints/1\",\n\"frames\":[{\"index\":0,\"joints\":{\"Hips\":[1,\"x\"]}}]}").unwrap();
+    let out = dir.path().join("out.json");
+    std::fs::write(&out, "precious").unwrap();
+    celcap()
+        .arg("solve")
+        .arg(&kp)
+        .args(["--skeleton", "human", "-o"])
+        .arg(&out)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("bad.json").and(predicate::str::contains("line 2")));
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "precious");
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    celcap()
+        .args(["solve", "nope.json", "--skeleton", "human"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("nope.json"));
+    celcap()
+        .args(["solve", "sessions/example-keypoints.json"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("--skeleton"));
+    celcap()
+        .args([
+            "solve",
+            "sessions/example-keypoints.json",
+            "--skeleton",
+            "nobody",
+        ])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("unknown skeleton 'nobody'"));
+    let dir = tempfile::tempdir().unwrap();
+    let kp = dir.path().join("other.json");
+    std::fs::write(&kp, r#"{"format":"celcap-keypoints/1","frames":[{"index":0,"joints":{"nose":[1,2],"tail":[3,4]}}]}"#).unwrap();
+    celcap()
+        .arg("solve")
+        .arg(&kp)
+        .args(["--skeleton", "human"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("no joint name matches"));
+    celcap().args(["frobnicate"]).assert().code(2);
+    celcap()
+        .args([
+            "solve",
+            "sessions/example-keypoints.json",
+            "--skeleton",
+            "tests/data/jumping_jacks.bvh",
+            "--root-depth",
+            "contact:Nope",
+        ])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("no joint 'Nope'"));
+}
+
+#[test]
+fn root_depth_strategies_run() {
+    for r in ["manual:1.5", "contact:LeftToe", "velocity", "scale:100"] {
+        celcap()
+            .args([
+                "solve",
+                "sessions/example-keypoints.json",
+                "--skeleton",
+                "tests/data/jumping_jacks.bvh",
+                "--root-depth",
+                r,
+            ])
+            .assert()
+            .success();
+    }
+}

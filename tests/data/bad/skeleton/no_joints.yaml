@@ -1,0 +1,3 @@
+format: celcap-skeleton/1
+id: bad
+joints: []

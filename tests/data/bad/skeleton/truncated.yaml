@@ -1,0 +1,5 @@
+format: celcap-skeleton/1
+id: bad
+joints:
+  - name: Hips
+  -
