@@ -7,6 +7,7 @@ pub mod cli;
 pub mod error;
 pub mod formats;
 pub mod guard;
+pub mod retarget;
 pub mod session;
 pub mod shot;
 pub mod skeleton;

@@ -185,6 +185,14 @@ impl BvhData {
     /// World positions of every joint in one frame (forward kinematics): local transform =
     /// translate(offset + position channels) * rotations in channel order.
     pub fn world_positions(&self, frame: usize) -> Vec<DVec3> {
+        self.world_transforms(frame)
+            .into_iter()
+            .map(|(_, p)| p)
+            .collect()
+    }
+
+    /// World rotation and position of every joint in one frame.
+    pub fn world_transforms(&self, frame: usize) -> Vec<(DMat3, DVec3)> {
         let row = &self.frames[frame];
         let n = self.skeleton.len();
         let mut rot = vec![DMat3::IDENTITY; n];
@@ -214,7 +222,7 @@ impl BvhData {
                 }
             }
         }
-        pos
+        rot.into_iter().zip(pos).collect()
     }
 }
 
