@@ -80,6 +80,23 @@ pub fn parse(src: &str, id: &str) -> Result<BvhData, InputError> {
             "not a valid BVH file: HIERARCHY appears twice",
         ));
     }
+    for (i, line) in src.lines().enumerate() {
+        let mut toks = line.split_whitespace();
+        if toks.next() == Some("CHANNELS") {
+            let declared = toks.next().and_then(|n| n.parse::<usize>().ok());
+            let listed = toks.count();
+            if declared != Some(listed) {
+                return Err(InputError::new(format!(
+                    "not a valid BVH file: CHANNELS declares {} but lists {listed}",
+                    declared.map_or("no count".to_string(), |d| d.to_string())
+                ))
+                .at(Some(i + 1), None));
+            }
+        }
+        if i > 0 && line.trim_start().starts_with("MOTION") {
+            break;
+        }
+    }
     let (bvh, motion_error) = match parse_raw(src) {
         Ok(b) => (b, None),
         Err(full) => match parse_raw(&hierarchy_only(src)) {
