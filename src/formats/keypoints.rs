@@ -197,8 +197,34 @@ impl KeypointsFile {
         }
     }
 
+    /// The file as JSON: the header fields on their own lines, one line per frame.
     pub fn to_json(&self) -> String {
-        serde_json::to_string_pretty(self).unwrap_or_default()
+        let mut head = serde_json::Map::new();
+        head.insert("format".into(), self.format.clone().into());
+        if let Some(v) = self.image_size {
+            head.insert("image_size".into(), serde_json::json!(v));
+        }
+        if let Some(v) = self.fps {
+            head.insert("fps".into(), serde_json::json!(v));
+        }
+        if let Some(v) = self.pixels_per_unit {
+            head.insert("pixels_per_unit".into(), serde_json::json!(v));
+        }
+        let mut s = String::from("{\n");
+        for (k, v) in &head {
+            s.push_str(&format!("  \"{k}\": {v},\n"));
+        }
+        s.push_str("  \"frames\": [");
+        for (i, f) in self.frames.iter().enumerate() {
+            s.push_str(if i == 0 { "\n    " } else { ",\n    " });
+            s.push_str(&serde_json::to_string(f).unwrap_or_default());
+        }
+        s.push_str(if self.frames.is_empty() {
+            "]\n}"
+        } else {
+            "\n  ]\n}"
+        });
+        s
     }
 }
 
@@ -223,6 +249,12 @@ mod tests {
         let k = parse(src).unwrap();
         assert_eq!(k.frames[0].depth["LeftUpLeg"], Depth::Near);
         assert_eq!(k.pixels_per_unit, Some(32.16));
+    }
+
+    #[test]
+    fn written_files_read_back() {
+        let k = parse(r#"{"format":"celcap-keypoints/1","fps":24,"frames":[{"index":0,"joints":{"Hips":[1.5,2]},"depth":{"Spine":"far"}},{"index":1}]}"#).unwrap();
+        assert_eq!(parse(&k.to_json()).unwrap(), k);
     }
 
     #[test]

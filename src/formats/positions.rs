@@ -49,9 +49,18 @@ pub fn to_json(skeleton: &Skeleton, frames: &[PositionsFrame]) -> String {
             Value::Object(o)
         })
         .collect();
-    let root = json!({ "format": FORMAT, "units": "skeleton", "frames": frames });
-    let mut s = serde_json::to_string_pretty(&root).unwrap_or_default();
-    s.push('\n');
+    // One line per frame: compact, and a diff shows which frames changed.
+    let mut s =
+        format!("{{\n  \"format\": \"{FORMAT}\",\n  \"units\": \"skeleton\",\n  \"frames\": [");
+    for (i, f) in frames.iter().enumerate() {
+        s.push_str(if i == 0 { "\n    " } else { ",\n    " });
+        s.push_str(&serde_json::to_string(f).unwrap_or_else(|_| "null".into()));
+    }
+    s.push_str(if frames.is_empty() {
+        "]\n}\n"
+    } else {
+        "\n  ]\n}\n"
+    });
     s
 }
 
