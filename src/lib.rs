@@ -5,6 +5,7 @@
 
 pub mod cli;
 pub mod error;
+pub mod export;
 pub mod formats;
 pub mod guard;
 pub mod shot;

@@ -8,6 +8,7 @@
 //! after its parent (topological order), so a forward walk over `joints` visits parents first.
 
 pub mod bvh;
+pub mod gltf;
 pub mod registry;
 pub mod yaml;
 

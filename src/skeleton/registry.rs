@@ -5,6 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use super::bvh::BvhPlugin;
+use super::gltf::GltfPlugin;
 use super::yaml::YamlPlugin;
 use super::{Skeleton, SkeletonPlugin};
 use crate::error::{Error, InputError};
@@ -44,7 +45,10 @@ pub fn list_plugins() -> Vec<Box<dyn SkeletonPlugin>> {
             let mut paths: Vec<PathBuf> = rd.filter_map(|e| e.ok().map(|e| e.path())).collect();
             paths.sort();
             for p in paths {
-                if matches!(extension(&p).as_str(), "yaml" | "yml" | "bvh") {
+                if matches!(
+                    extension(&p).as_str(),
+                    "yaml" | "yml" | "bvh" | "gltf" | "glb"
+                ) {
                     if let Ok(plugin) = plugin_from_path(&p) {
                         out.push(plugin);
                     }
@@ -96,8 +100,20 @@ pub fn plugin_from_path(path: &Path) -> Result<Box<dyn SkeletonPlugin>, Error> {
             origin,
             source: read_text(path)?,
         })),
+        "gltf" | "glb" => {
+            let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+            if meta.len() > crate::export::mesh::MAX_MESH_BYTES {
+                return Err(InputError::new("glTF file too large").in_file(path).into());
+            }
+            Ok(Box::new(GltfPlugin {
+                id: stem(path),
+                origin,
+                bytes: std::fs::read(path).map_err(|e| Error::io(path, e))?,
+                base: path.parent().map(Path::to_path_buf),
+            }))
+        }
         ext => Err(InputError::new(format!(
-            "unknown skeleton file type '.{ext}' (expected .yaml, .yml or .bvh)"
+            "unknown skeleton file type '.{ext}' (expected .yaml, .yml, .bvh, .gltf or .glb)"
         ))
         .in_file(path)
         .into()),
