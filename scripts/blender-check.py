@@ -1,6 +1,8 @@
 # Imports a celcap BVH or glTF/GLB into Blender and prints its bone count and frame count.
-# Usage: blender -b --factory-startup --python scripts/blender-check.py -- FILE [BONES FRAMES]
+# Usage: blender -b --factory-startup --python scripts/blender-check.py -- FILE [BONES FRAMES [FPS]]
 # With BONES and FRAMES it exits 1 unless the import has exactly that many bones and frames.
+# glTF has times, not frames: Blender samples them at the scene's frame rate, so give the shot's
+# FPS (default 24) to count the shot's frames. A BVH sets the scene's rate itself.
 import builtins
 import sys
 
@@ -18,6 +20,15 @@ def _open_without_u(file, mode="r", *args, **kwargs):
 
 builtins.open = _open_without_u
 
+try:
+    # Blender 3.4's glTF importer uses numpy.bool, removed in numpy 1.24 (Debian 12's).
+    import numpy
+
+    if "bool" not in numpy.__dict__:
+        numpy.bool = bool
+except ImportError:
+    numpy = None  # the glTF importer needs numpy (Debian: python3-numpy); the BVH one does not
+
 argv = sys.argv[sys.argv.index("--") + 1:] if "--" in sys.argv else []
 if not argv:
     print("usage: blender -b --python blender-check.py -- FILE [BONES FRAMES]")
@@ -27,6 +38,13 @@ bpy.ops.wm.read_factory_settings(use_empty=True)
 if path.lower().endswith(".bvh"):
     bpy.ops.import_anim.bvh(filepath=path, update_scene_fps=True, update_scene_duration=True)
 else:
+    if numpy is None:
+        print("CELCAP-CHECK skipped: Blender's glTF importer needs numpy (Debian: python3-numpy)")
+        sys.exit(3)
+    fps = float(argv[3]) if len(argv) >= 4 else 24.0
+    scene = bpy.context.scene
+    scene.render.fps = max(1, int(round(fps)))
+    scene.render.fps_base = scene.render.fps / fps
     bpy.ops.import_scene.gltf(filepath=path)
 arms = [o for o in bpy.context.scene.objects if o.type == "ARMATURE"]
 bones = sum(len(a.data.bones) for a in arms)
