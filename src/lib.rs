@@ -7,6 +7,7 @@ pub mod cli;
 pub mod error;
 pub mod formats;
 pub mod guard;
+pub mod render;
 pub mod shot;
 pub mod skeleton;
 pub mod solve;

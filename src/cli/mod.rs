@@ -1,6 +1,7 @@
 //! The command line (clap). Each subcommand lives in its own module; this one parses and
 //! dispatches. Exit codes: 0 success, 2 bad input or usage, 1 anything else.
 
+mod render_cmd;
 mod skeleton_cmd;
 mod solve_cmd;
 mod synth_cmd;
@@ -30,6 +31,8 @@ pub enum Command {
     Solve(solve_cmd::SolveArgs),
     /// Make 2D keypoints from a BVH motion seen from a chosen angle (tests, benchmarks, examples).
     Synth(synth_cmd::SynthArgs),
+    /// Draw the solved motion from a new angle (cel look) to PNG frames or an animated GIF.
+    Render(render_cmd::RenderArgs),
     /// List, show and check skeleton plugins.
     #[command(subcommand)]
     Skeleton(skeleton_cmd::SkeletonCmd),
@@ -59,6 +62,7 @@ where
         Command::Solve(a) => solve_cmd::run(&a),
         Command::Skeleton(c) => skeleton_cmd::run(&c),
         Command::Synth(a) => synth_cmd::run(&a),
+        Command::Render(a) => render_cmd::run(&a),
     }
 }
 

@@ -45,9 +45,73 @@ impl OrbitCamera {
     }
 }
 
+/// Where an orthographic view lands on a picture: pixels per unit and the pixel of the view
+/// frame's origin. Pixels: u right, v DOWN; the view frame: x right, y up.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Viewport {
+    pub pixels_per_unit: f64,
+    /// The pixel where the view frame's origin lands.
+    pub center: DVec2,
+}
+
+impl Viewport {
+    /// The pixel of a view-frame point (its z is ignored).
+    pub fn to_pixel(&self, q: DVec3) -> DVec2 {
+        DVec2::new(
+            self.center.x + q.x * self.pixels_per_unit,
+            self.center.y - q.y * self.pixels_per_unit,
+        )
+    }
+
+    /// The largest scale that shows the view-frame box `min..max` (x right, y up) whole inside a
+    /// picture of `size` pixels with `margin` pixels free on every side, centred. A box of no size
+    /// (or a margin that leaves no room) keeps 1 pixel per unit.
+    pub fn fit(min: DVec2, max: DVec2, size: DVec2, margin: f64) -> Viewport {
+        let extent = (max - min).max(DVec2::ZERO);
+        let room = (size - DVec2::splat(2.0 * margin)).max(DVec2::ZERO);
+        let mut ppu = f64::INFINITY;
+        if extent.x > 0.0 {
+            ppu = ppu.min(room.x / extent.x);
+        }
+        if extent.y > 0.0 {
+            ppu = ppu.min(room.y / extent.y);
+        }
+        if !(ppu.is_finite() && ppu > 0.0) {
+            ppu = 1.0;
+        }
+        let mid = (min + max) * 0.5;
+        Viewport {
+            pixels_per_unit: ppu,
+            center: DVec2::new(size.x * 0.5 - mid.x * ppu, size.y * 0.5 + mid.y * ppu),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fit_centres_the_box_and_keeps_the_margin() {
+        let v = Viewport::fit(
+            DVec2::new(-1.0, 0.0),
+            DVec2::new(1.0, 4.0),
+            DVec2::new(100.0, 100.0),
+            10.0,
+        );
+        // Height decides: 80 px for 4 units.
+        assert!((v.pixels_per_unit - 20.0).abs() < 1e-12);
+        let top = v.to_pixel(DVec3::new(0.0, 4.0, 0.0));
+        let bottom = v.to_pixel(DVec3::new(0.0, 0.0, 0.0));
+        assert!((top - DVec2::new(50.0, 10.0)).length() < 1e-9, "{top}");
+        assert!(
+            (bottom - DVec2::new(50.0, 90.0)).length() < 1e-9,
+            "{bottom}"
+        );
+        let still = Viewport::fit(DVec2::ONE, DVec2::ONE, DVec2::new(10.0, 10.0), 1.0);
+        assert_eq!(still.pixels_per_unit, 1.0);
+        assert!((still.to_pixel(DVec3::ONE) - DVec2::splat(5.0)).length() < 1e-12);
+    }
 
     #[test]
     fn identity_at_zero_and_side_view_at_ninety() {

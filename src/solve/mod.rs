@@ -18,7 +18,7 @@ pub mod root;
 pub mod scale;
 pub mod shot;
 
-pub use camera::OrbitCamera;
+pub use camera::{OrbitCamera, Viewport};
 pub use frame::{solve_frame, Clamp, FramePose};
 pub use pipeline::{solve_observations, SolveOptions, Solved};
 pub use root::{RootDepth, RootPlan};
