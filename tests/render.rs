@@ -276,14 +276,14 @@ fn the_side_by_side_panel_shows_the_frame_picture_and_falls_back_without_one() {
     let job = |images: Vec<Option<std::path::PathBuf>>| RenderJob {
         figure: &fig,
         poses: vec![pose.as_slice(); 3],
-        view,
+        views: vec![view],
         style: Style::for_size(128, 128),
         width: 128,
         height: 128,
         original: Some(OriginalPanel {
             images,
             clicks: vec![clicks.clone(); 3],
-            view: orig,
+            views: vec![orig],
         }),
     };
     let j = job(vec![Some(picture.clone()), None, Some(data("nope.png"))]);
@@ -326,4 +326,33 @@ fn the_side_by_side_panel_shows_the_frame_picture_and_falls_back_without_one() {
     let e = j.render(2).unwrap_err();
     assert!(e.to_string().contains("nope.png"), "{e}");
     assert_eq!(e.exit_code(), 2);
+}
+
+#[test]
+fn framing_a_shot_fixed_or_following_the_root() {
+    use celcap::render::Framing;
+    let fig = figure(BLUE);
+    let here = pose();
+    let far: Vec<Option<DVec3>> = here
+        .iter()
+        .map(|p| p.map(|q| q + DVec3::new(30.0, 0.0, 0.0)))
+        .collect();
+    let poses = [here.as_slice(), far.as_slice()];
+    let cam = OrbitCamera::default();
+    let size = DVec2::new(200.0, 200.0);
+    let (shot, f) = View::fit_shot(&fig, &poses, cam, size, 10.0, Framing::Shot);
+    assert_eq!(f, Framing::Shot);
+    assert_eq!(shot[0], shot[1]);
+    // 30 units of travel: one fixed view draws the figure tiny, so auto follows.
+    let (follow, f) = View::fit_shot(&fig, &poses, cam, size, 10.0, Framing::Auto);
+    assert_eq!(f, Framing::Follow);
+    let root_px = |v: &View, p: &[Option<DVec3>]| v.viewport.to_pixel(cam.view(p[0].unwrap()));
+    assert!((root_px(&follow[0], &here) - root_px(&follow[1], &far)).length() < 1e-9);
+    // The figure (2.5 units tall) fills the height less the margins.
+    assert!((follow[0].viewport.pixels_per_unit - 180.0 / 2.5).abs() < 1e-9);
+    assert!(shot[0].viewport.pixels_per_unit < 10.0);
+    // Without travel, auto keeps the fixed view.
+    let (still, f) = View::fit_shot(&fig, &[here.as_slice(); 2], cam, size, 10.0, Framing::Auto);
+    assert_eq!(f, Framing::Shot);
+    assert_eq!(still[0], still[1]);
 }

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use super::solve_cmd::ShotArgs;
 use crate::error::{Error, InputError, Result};
 use crate::render::output::{encode_png, gif_delays, snap_for_gif, GifWriter};
-use crate::render::{CapsuleFigure, Figure, OriginalPanel, RenderJob, Style, View};
+use crate::render::{CapsuleFigure, Figure, Framing, OriginalPanel, RenderJob, Style, View};
 use crate::solve::OrbitCamera;
 
 #[derive(Debug, Args)]
@@ -34,6 +34,11 @@ pub struct RenderArgs {
     /// Size of the new view in pixels, WxH (side by side doubles the width).
     #[arg(long, default_value = "512x512")]
     pub size: String,
+    /// Framing: `shot` keeps one fixed view (the figure's travel shows), `follow` keeps the root
+    /// in the middle, `auto` follows only when a fixed view would draw the figure less than half
+    /// as big.
+    #[arg(long, value_enum, default_value_t = FramingArg::Auto)]
+    pub framing: FramingArg,
     /// Side by side: the original frame (its picture when the input has one, else the solved
     /// pose from the original camera) on the left, the new view on the right.
     #[arg(long)]
@@ -42,6 +47,23 @@ pub struct RenderArgs {
     /// animation at the shot's frame rate, or a .png file when one frame is drawn.
     #[arg(short, long)]
     pub output: PathBuf,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FramingArg {
+    Auto,
+    Shot,
+    Follow,
+}
+
+impl From<FramingArg> for Framing {
+    fn from(f: FramingArg) -> Framing {
+        match f {
+            FramingArg::Auto => Framing::Auto,
+            FramingArg::Shot => Framing::Shot,
+            FramingArg::Follow => Framing::Follow,
+        }
+    }
 }
 
 /// Where the frames go.
@@ -110,7 +132,12 @@ pub fn run(a: &RenderArgs) -> Result<()> {
     let size = DVec2::new(width as f64, height as f64);
     let margin = 0.04 * width.min(height) as f64 + style.outline_px as f64;
     let camera = OrbitCamera::new(a.yaw, a.pitch);
-    let view = View::fit(&figure, &poses, camera, size, margin);
+    let (views, framing) = View::fit_shot(&figure, &poses, camera, size, margin, a.framing.into());
+    if a.framing == FramingArg::Auto && framing == Framing::Follow {
+        eprintln!(
+            "celcap: the figure travels far: the view follows its root (--framing shot keeps one fixed view)"
+        );
+    }
     let original = a.side_by_side.then(|| {
         if shot.images.iter().all(|i| i.is_none()) {
             eprintln!(
@@ -120,13 +147,13 @@ pub fn run(a: &RenderArgs) -> Result<()> {
         OriginalPanel {
             images: shot.images.clone(),
             clicks: shot.frames.clone(),
-            view: View::fit(&figure, &poses, OrbitCamera::default(), size, margin),
+            views: View::fit_shot(&figure, &poses, OrbitCamera::default(), size, margin, framing).0,
         }
     });
     let job = RenderJob {
         figure: &figure,
         poses,
-        view,
+        views,
         style,
         width,
         height,

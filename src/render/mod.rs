@@ -30,6 +30,17 @@ pub struct View {
     pub viewport: Viewport,
 }
 
+/// How the views of a shot are framed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Framing {
+    /// One fixed view for the whole shot: the figure's travel shows.
+    Shot,
+    /// The view follows the root (same scale every frame): the figure stays in the middle.
+    Follow,
+    /// `Shot`, unless it would draw the figure less than half as big as `Follow` does.
+    Auto,
+}
+
 impl View {
     /// The view through `camera` that frames every pose of the shot the same way (so the motion
     /// across frames shows), fitted into `size` pixels with `margin` pixels free on every side.
@@ -40,17 +51,12 @@ impl View {
         size: DVec2,
         margin: f64,
     ) -> View {
-        let mut prims = Vec::new();
         let mut bounds: Option<(DVec2, DVec2)> = None;
-        for pose in poses {
-            prims.clear();
-            figure.primitives(pose, &camera, &mut prims);
-            if let Some((lo, hi)) = figure::bounds_of(&prims) {
-                bounds = Some(match bounds {
-                    None => (lo, hi),
-                    Some((a, b)) => (a.min(lo), b.max(hi)),
-                });
-            }
+        for (lo, hi) in pose_bounds(figure, poses, &camera).into_iter().flatten() {
+            bounds = Some(match bounds {
+                None => (lo, hi),
+                Some((a, b)) => (a.min(lo), b.max(hi)),
+            });
         }
         let (lo, hi) = bounds.unwrap_or((DVec2::ZERO, DVec2::ZERO));
         View {
@@ -59,11 +65,82 @@ impl View {
         }
     }
 
+    /// One view per pose, framed as asked. `Follow` keeps the root (or, where it is missing, the
+    /// last known one) at the same pixel, at the largest scale that shows every pose whole.
+    /// Returns the views and the framing used (`Auto` resolved).
+    pub fn fit_shot(
+        figure: &dyn Figure,
+        poses: &[&[Option<DVec3>]],
+        camera: OrbitCamera,
+        size: DVec2,
+        margin: f64,
+        framing: Framing,
+    ) -> (Vec<View>, Framing) {
+        let fixed = View::fit(figure, poses, camera, size, margin);
+        if framing == Framing::Shot {
+            return (vec![fixed; poses.len()], Framing::Shot);
+        }
+        let bounds = pose_bounds(figure, poses, &camera);
+        let mut anchor = DVec2::ZERO;
+        let mut anchors = Vec::with_capacity(poses.len());
+        let mut rel: Option<(DVec2, DVec2)> = None;
+        for (pose, b) in poses.iter().zip(&bounds) {
+            if let Some(root) = pose.first().copied().flatten().filter(|p| p.is_finite()) {
+                anchor = camera.view(root).truncate();
+            } else if let Some((lo, hi)) = b {
+                anchor = (*lo + *hi) * 0.5;
+            }
+            anchors.push(anchor);
+            if let Some((lo, hi)) = b {
+                let (lo, hi) = (*lo - anchor, *hi - anchor);
+                rel = Some(match rel {
+                    None => (lo, hi),
+                    Some((a, c)) => (a.min(lo), c.max(hi)),
+                });
+            }
+        }
+        let (lo, hi) = rel.unwrap_or((DVec2::ZERO, DVec2::ZERO));
+        let base = Viewport::fit(lo, hi, size, margin);
+        if framing == Framing::Auto && fixed.viewport.pixels_per_unit >= 0.5 * base.pixels_per_unit
+        {
+            return (vec![fixed; poses.len()], Framing::Shot);
+        }
+        let ppu = base.pixels_per_unit;
+        let views = anchors
+            .iter()
+            .map(|a| View {
+                camera,
+                viewport: Viewport {
+                    pixels_per_unit: ppu,
+                    center: base.center - DVec2::new(a.x * ppu, -a.y * ppu),
+                },
+            })
+            .collect();
+        (views, Framing::Follow)
+    }
+
     /// The same view moved `dx` pixels to the right (a panel further right in the picture).
     pub fn shifted(mut self, dx: f64) -> View {
         self.viewport.center.x += dx;
         self
     }
+}
+
+/// The view-frame bounding box of every pose's primitives (`None`: nothing drawn).
+fn pose_bounds(
+    figure: &dyn Figure,
+    poses: &[&[Option<DVec3>]],
+    camera: &OrbitCamera,
+) -> Vec<Option<(DVec2, DVec2)>> {
+    let mut prims = Vec::new();
+    poses
+        .iter()
+        .map(|pose| {
+            prims.clear();
+            figure.primitives(pose, camera, &mut prims);
+            figure::bounds_of(&prims)
+        })
+        .collect()
 }
 
 /// Draws one pose into a picture (over what is there).
@@ -101,8 +178,9 @@ pub struct OriginalPanel {
     pub images: Vec<Option<PathBuf>>,
     /// The clicks of every frame (marked on the picture).
     pub clicks: Vec<FrameObs>,
-    /// Where a frame with no picture shows the solved pose instead: the original camera.
-    pub view: View,
+    /// Where a frame with no picture shows the solved pose instead: the original camera, one
+    /// view per frame (or one for all).
+    pub views: Vec<View>,
 }
 
 /// Everything needed to render the frames of a shot.
@@ -110,7 +188,8 @@ pub struct RenderJob<'a> {
     pub figure: &'a dyn Figure,
     /// The solved poses of the whole shot.
     pub poses: Vec<&'a [Option<DVec3>]>,
-    pub view: View,
+    /// The new view of every frame (or one for all), see [`View::fit_shot`].
+    pub views: Vec<View>,
     pub style: Style,
     /// One panel's size in pixels.
     pub width: u32,
@@ -137,18 +216,20 @@ impl<'a> RenderJob<'a> {
             .ok_or_else(|| InputError::new(format!("cannot make a {w}x{h} picture")))?;
         raster::clear(&mut pm, &self.style);
         let pose = self.poses.get(f).copied().unwrap_or(&[]);
+        let view =
+            view_at(&self.views, f).ok_or_else(|| InputError::new("nothing to render: no view"))?;
         if let Some(panel) = &self.original {
             self.draw_original(&mut pm, panel, f)?;
             draw_pose(
                 &mut pm,
                 self.figure,
                 pose,
-                &self.view.shifted(self.width as f64),
+                &view.shifted(self.width as f64),
                 &self.style,
             );
             raster::separator(&mut pm, self.width as f32, &self.style);
         } else {
-            draw_pose(&mut pm, self.figure, pose, &self.view, &self.style);
+            draw_pose(&mut pm, self.figure, pose, &view, &self.style);
         }
         Ok(to_image(pm))
     }
@@ -179,11 +260,18 @@ impl<'a> RenderJob<'a> {
             }
             None => {
                 let pose = self.poses.get(f).copied().unwrap_or(&[]);
-                draw_pose(pm, self.figure, pose, &panel.view, &self.style);
+                if let Some(view) = view_at(&panel.views, f) {
+                    draw_pose(pm, self.figure, pose, &view, &self.style);
+                }
             }
         }
         Ok(())
     }
+}
+
+/// The view of frame `f`: its own, or the one view for all.
+fn view_at(views: &[View], f: usize) -> Option<View> {
+    views.get(f).or(views.last()).copied()
 }
 
 /// Reads a frame's picture (PNG or JPEG) as a premultiplied tiny-skia picture.
