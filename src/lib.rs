@@ -10,6 +10,7 @@ pub mod formats;
 pub mod guard;
 pub mod retarget;
 pub mod session;
+pub mod render;
 pub mod shot;
 pub mod skeleton;
 pub mod solve;

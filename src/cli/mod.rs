@@ -2,6 +2,7 @@
 //! dispatches. Exit codes: 0 success, 2 bad input or usage, 1 anything else.
 
 mod export_cmd;
+mod render_cmd;
 mod skeleton_cmd;
 mod solve_cmd;
 mod synth_cmd;
@@ -33,6 +34,8 @@ pub enum Command {
     Synth(synth_cmd::SynthArgs),
     /// Export a shot as BVH, glTF (+ .bin), GLB (skinned and animated) or positions.
     Export(export_cmd::ExportArgs),
+    /// Draw the solved motion from a new angle (cel look) to PNG frames or an animated GIF.
+    Render(render_cmd::RenderArgs),
     /// List, show and check skeleton plugins.
     #[command(subcommand)]
     Skeleton(skeleton_cmd::SkeletonCmd),
@@ -63,6 +66,7 @@ where
         Command::Skeleton(c) => skeleton_cmd::run(&c),
         Command::Synth(a) => synth_cmd::run(&a),
         Command::Export(a) => export_cmd::run(&a),
+        Command::Render(a) => render_cmd::run(&a),
     }
 }
 
