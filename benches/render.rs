@@ -29,16 +29,29 @@ fn arg(name: &str, default: usize) -> usize {
         .unwrap_or(default)
 }
 
-fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> (Duration, Duration) {
-    let mut v: Vec<Duration> = (0..runs)
+/// CPU seconds this process has used (user + system), from /proc on Linux; `None` elsewhere.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    // Fields after the command name (which is in parentheses): utime is the 12th, stime the 13th.
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0) // USER_HZ is 100 on Linux
+}
+
+/// Best and median wall time of `runs` runs, and the CPU time of the best one.
+fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> (Duration, Duration, Option<f64>) {
+    let mut v: Vec<(Duration, Option<f64>)> = (0..runs)
         .map(|_| {
+            let c = cpu_seconds();
             let t = Instant::now();
             std::hint::black_box(f());
-            t.elapsed()
+            let wall = t.elapsed();
+            (wall, c.zip(cpu_seconds()).map(|(a, b)| b - a))
         })
         .collect();
-    v.sort();
-    (v[0], v[v.len() / 2])
+    v.sort_by_key(|x| x.0);
+    (v[0].0, v[v.len() / 2].0, v[0].1)
 }
 
 fn main() {
@@ -95,12 +108,13 @@ fn main() {
         ] as [&std::ffi::OsStr; 13])
         .unwrap();
     };
-    let report = |what: &str, (best, median): (Duration, Duration)| {
+    let report = |what: &str, (best, median, cpu): (Duration, Duration, Option<f64>)| {
         println!(
-            "  {what:<44} best {:>7.3} s  median {:>7.3} s  ({:.2} ms/frame)",
+            "  {what:<40} best {:>7.3} s  median {:>7.3} s  ({:.2} ms/frame)  cpu {}",
             best.as_secs_f64(),
             median.as_secs_f64(),
-            best.as_secs_f64() * 1000.0 / n as f64
+            best.as_secs_f64() * 1000.0 / n as f64,
+            cpu.map_or("?".into(), |c| format!("{c:.2} s"))
         );
     };
     report(

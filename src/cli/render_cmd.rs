@@ -12,7 +12,7 @@ use rayon::prelude::*;
 
 use super::solve_cmd::ShotArgs;
 use crate::error::{Error, InputError, Result};
-use crate::render::output::{encode_png, gif_delays, snap_for_gif, GifWriter};
+use crate::render::output::{encode_png, gif_delays, GifPalette, GifWriter};
 use crate::render::{CapsuleFigure, Figure, Framing, OriginalPanel, RenderJob, Style, View};
 use crate::solve::OrbitCamera;
 
@@ -241,8 +241,9 @@ fn write_frames(
     })
 }
 
-/// The animated GIF: frames rendered (and snapped to a palette) on every core in batches while
-/// another thread encodes the previous batch in order; written atomically at the end.
+/// The animated GIF: frames drawn, indexed into one palette and compressed on every core in
+/// batches, while another thread writes the previous batch in order; written atomically at the
+/// end.
 fn write_gif(
     job: &RenderJob,
     figure: &dyn Figure,
@@ -253,37 +254,33 @@ fn write_gif(
 ) -> Result<()> {
     let mut keep = vec![job.style.background, job.style.ink, [0xff, 0xe0, 0x40]];
     keep.extend(figure.colours());
-    let batch = 2 * rayon::current_num_threads().max(1) * 4;
-    let (tx, rx) = mpsc::sync_channel::<Vec<(image::RgbaImage, u32)>>(1);
+    let palette = GifPalette::new(&keep);
+    let (w, h) = job.output_size();
+    let batch = 8 * rayon::current_num_threads().max(1);
+    let (tx, rx) = mpsc::sync_channel::<Vec<gif::Frame<'static>>>(1);
     std::thread::scope(|s| -> Result<()> {
-        let encoder = s.spawn(move || -> Result<Vec<u8>> {
-            let mut bytes = Vec::new();
-            {
-                let mut gif = GifWriter::new(&mut bytes)?;
-                for frames in rx {
-                    for (img, cs) in frames {
-                        gif.push(img, cs)?;
-                        bar.inc(1);
-                    }
+        let palette = &palette;
+        let writer = s.spawn(move || -> Result<Vec<u8>> {
+            let mut gif = GifWriter::new(Vec::new(), w, h, palette)?;
+            for frames in rx {
+                for f in &frames {
+                    gif.push(f)?;
+                    bar.inc(1);
                 }
             }
-            Ok(bytes)
+            gif.finish()
         });
         let mut failed = None;
         for (chunk, delays) in selected.chunks(batch).zip(delays.chunks(batch)) {
             let frames: Result<Vec<_>> = chunk
                 .par_iter()
                 .zip(delays.par_iter())
-                .map(|(&k, &cs)| {
-                    let mut img = job.render(k)?;
-                    snap_for_gif(&mut img, &keep);
-                    Ok((img, cs))
-                })
+                .map(|(&k, &cs)| palette.frame(&job.render(k)?, cs))
                 .collect();
             match frames {
                 Ok(f) => {
                     if tx.send(f).is_err() {
-                        break; // the encoder failed: its error is reported below
+                        break; // the writer failed: its error is reported below
                     }
                 }
                 Err(e) => {
@@ -293,9 +290,9 @@ fn write_gif(
             }
         }
         drop(tx);
-        let bytes = encoder
+        let bytes = writer
             .join()
-            .map_err(|_| Error::Other("the GIF encoder stopped".into()))??;
+            .map_err(|_| Error::Other("the GIF writer stopped".into()))??;
         if let Some(e) = failed {
             return Err(e);
         }

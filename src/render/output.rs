@@ -2,9 +2,8 @@
 
 use std::io::Write;
 
-use image::codecs::gif::{GifEncoder, Repeat};
 use image::codecs::png::{CompressionType, FilterType, PngEncoder};
-use image::{Delay, Frame, ImageEncoder, RgbaImage};
+use image::{ImageEncoder, RgbaImage};
 
 use super::figure::Rgb;
 use crate::error::{Error, Result};
@@ -28,22 +27,79 @@ pub fn encode_png(img: &RgbaImage) -> Result<Vec<u8>> {
     Ok(out)
 }
 
-/// Snaps a frame to at most 256 colours so the GIF encoder keeps it exact and fast: the given
-/// colours stay as they are (up to 40 of them), every other colour goes to the nearest of a
-/// 6x6x6 cube. Cel frames are mostly flat colours, so only anti-aliased edges and pictures move.
-pub fn snap_for_gif(img: &mut RgbaImage, keep: &[Rgb]) {
-    let keep: Vec<Rgb> = keep.iter().copied().take(40).collect();
-    let level = |c: u8| -> u8 { (((c as u16) * 5 + 127) / 255 * 51) as u8 };
-    let raw: &mut [u8] = img.as_mut();
-    for px in raw.chunks_exact_mut(4) {
-        px[3] = 255;
-        let c = [px[0], px[1], px[2]];
-        if keep.contains(&c) {
-            continue;
+/// The one palette of a GIF animation: the figure's own colours exactly (up to 40 of them), then
+/// a 6x6x6 colour cube for everything else (anti-aliased edges, pictures). Cel frames are mostly
+/// flat colours, so only edges and pictures move; indexing a pixel is a comparison or arithmetic,
+/// and every frame shares the palette, so frames are encoded in parallel.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GifPalette {
+    keep: Vec<Rgb>,
+}
+
+impl GifPalette {
+    pub fn new(keep: &[Rgb]) -> GifPalette {
+        let mut k: Vec<Rgb> = Vec::new();
+        for &c in keep {
+            if !k.contains(&c) && k.len() < 40 {
+                k.push(c);
+            }
         }
-        px[0] = level(c[0]);
-        px[1] = level(c[1]);
-        px[2] = level(c[2]);
+        GifPalette { keep: k }
+    }
+
+    /// The palette, `[r, g, b, ...]`.
+    pub fn rgb(&self) -> Vec<u8> {
+        let mut out: Vec<u8> = self.keep.iter().flatten().copied().collect();
+        for r in 0..6u8 {
+            for g in 0..6u8 {
+                for b in 0..6u8 {
+                    out.extend([r * 51, g * 51, b * 51]);
+                }
+            }
+        }
+        out
+    }
+
+    /// The palette index of every pixel.
+    pub fn index(&self, img: &RgbaImage) -> Vec<u8> {
+        let level = |c: u8| -> usize { ((c as usize) * 5 + 127) / 255 };
+        let base = self.keep.len();
+        let mut last: Option<([u8; 3], u8)> = None;
+        img.as_raw()
+            .chunks_exact(4)
+            .map(|p| {
+                let c = [p[0], p[1], p[2]];
+                if let Some((lc, li)) = last {
+                    if lc == c {
+                        return li;
+                    }
+                }
+                let i = match self.keep.iter().position(|&k| k == c) {
+                    Some(i) => i,
+                    None => base + level(c[0]) * 36 + level(c[1]) * 6 + level(c[2]),
+                } as u8;
+                last = Some((c, i));
+                i
+            })
+            .collect()
+    }
+
+    /// A GIF frame of `img` shown for `centiseconds`, compressed (safe to call on any thread).
+    pub fn frame(&self, img: &RgbaImage, centiseconds: u32) -> Result<gif::Frame<'static>> {
+        let (w, h) = dims(img.width(), img.height())?;
+        let mut f = gif::Frame::from_indexed_pixels(w, h, self.index(img), None);
+        f.delay = centiseconds.min(u16::MAX as u32) as u16;
+        f.make_lzw_pre_encoded();
+        Ok(f)
+    }
+}
+
+fn dims(w: u32, h: u32) -> Result<(u16, u16)> {
+    match (u16::try_from(w), u16::try_from(h)) {
+        (Ok(w), Ok(h)) => Ok((w, h)),
+        _ => Err(Error::Other(format!(
+            "a GIF is at most 65535 pixels a side ({w}x{h} asked)"
+        ))),
     }
 }
 
@@ -80,26 +136,32 @@ pub fn gif_delays(times: &[f64], fps: f64) -> (Vec<u32>, bool) {
     (out, clamped)
 }
 
-/// An animated GIF being written, looping forever.
+/// An animated GIF being written, looping forever, with one global palette.
 pub struct GifWriter<W: Write> {
-    encoder: GifEncoder<W>,
+    encoder: gif::Encoder<W>,
 }
 
 impl<W: Write> GifWriter<W> {
-    pub fn new(w: W) -> Result<GifWriter<W>> {
-        let mut encoder = GifEncoder::new_with_speed(w, 30);
-        encoder
-            .set_repeat(Repeat::Infinite)
-            .map_err(|e| Error::Other(format!("cannot start the GIF: {e}")))?;
+    pub fn new(w: W, width: u32, height: u32, palette: &GifPalette) -> Result<GifWriter<W>> {
+        let (width, height) = dims(width, height)?;
+        let bad = |e: gif::EncodingError| Error::Other(format!("cannot start the GIF: {e}"));
+        let mut encoder = gif::Encoder::new(w, width, height, &palette.rgb()).map_err(bad)?;
+        encoder.set_repeat(gif::Repeat::Infinite).map_err(bad)?;
         Ok(GifWriter { encoder })
     }
 
-    /// Adds a frame shown for `centiseconds`.
-    pub fn push(&mut self, img: RgbaImage, centiseconds: u32) -> Result<()> {
-        let frame = Frame::from_parts(img, 0, 0, Delay::from_numer_denom_ms(centiseconds * 10, 1));
+    /// Adds a frame made by [`GifPalette::frame`].
+    pub fn push(&mut self, frame: &gif::Frame<'_>) -> Result<()> {
         self.encoder
-            .encode_frame(frame)
+            .write_lzw_pre_encoded_frame(frame)
             .map_err(|e| Error::Other(format!("cannot write a GIF frame: {e}")))
+    }
+
+    /// Ends the file and gives the writer back.
+    pub fn finish(self) -> Result<W> {
+        self.encoder
+            .into_inner()
+            .map_err(|e| Error::Other(format!("cannot end the GIF: {e}")))
     }
 }
 
@@ -123,17 +185,43 @@ mod tests {
     }
 
     #[test]
-    fn snapping_keeps_the_figure_colours_and_limits_the_rest() {
+    fn the_palette_keeps_the_figure_colours_and_holds_the_rest() {
         let mut img = RgbaImage::new(64, 64);
         for (i, px) in img.pixels_mut().enumerate() {
             *px = image::Rgba([(i % 256) as u8, (i / 16 % 256) as u8, 7, 255]);
         }
         img.put_pixel(0, 0, image::Rgba([1, 2, 3, 255]));
-        snap_for_gif(&mut img, &[[1, 2, 3]]);
-        assert_eq!(img.get_pixel(0, 0).0, [1, 2, 3, 255]);
-        let mut colours: Vec<[u8; 4]> = img.pixels().map(|p| p.0).collect();
-        colours.sort();
-        colours.dedup();
-        assert!(colours.len() <= 256, "{}", colours.len());
+        img.put_pixel(1, 0, image::Rgba([1, 2, 3, 255]));
+        let pal = GifPalette::new(&[[9, 9, 9], [1, 2, 3], [9, 9, 9]]);
+        let rgb = pal.rgb();
+        assert_eq!(rgb.len(), 3 * (2 + 216));
+        let idx = pal.index(&img);
+        assert_eq!(idx[0], 1);
+        assert_eq!(idx[1], 1);
+        // Every other pixel goes to the nearest cube colour (at most 25.5 away per channel).
+        for (i, p) in img.pixels().enumerate().skip(2) {
+            let k = idx[i] as usize;
+            assert!(k >= 2);
+            for c in 0..3 {
+                assert!(
+                    (rgb[3 * k + c] as i32 - p[c] as i32).abs() <= 26,
+                    "{p:?} -> {k}"
+                );
+            }
+        }
+        // A whole GIF from them reads back with its frames.
+        let mut w = GifWriter::new(Vec::new(), 64, 64, &pal).unwrap();
+        w.push(&pal.frame(&img, 7).unwrap()).unwrap();
+        w.push(&pal.frame(&img, 7).unwrap()).unwrap();
+        let bytes = w.finish().unwrap();
+        use image::AnimationDecoder;
+        let frames = image::codecs::gif::GifDecoder::new(std::io::Cursor::new(bytes))
+            .unwrap()
+            .into_frames()
+            .collect_frames()
+            .unwrap();
+        assert_eq!(frames.len(), 2);
+        assert_eq!(frames[0].buffer().get_pixel(0, 0).0, [1, 2, 3, 255]);
+        assert_eq!(frames[0].delay().numer_denom_ms(), (70, 1));
     }
 }
