@@ -210,7 +210,7 @@ fn progress(n: u64) -> ProgressBar {
     };
     let bar = ProgressBar::with_draw_target(Some(n), target);
     if let Ok(s) = ProgressStyle::with_template(
-        "rendering {bar:40} {pos}/{len} frames ({per_sec}, {eta} left)",
+        "rendering {bar:40} {pos}/{len} frames, {elapsed} ({eta} left)",
     ) {
         bar.set_style(s);
     }

@@ -230,7 +230,8 @@ impl Figure for CapsuleFigure {
                     b: q.truncate(),
                     rb: r,
                 },
-                depth: q.z,
+                // A ball's nearest point: a head sits in front of the neck it hangs on.
+                depth: q.z + r,
                 fill,
                 outline: true,
             });
