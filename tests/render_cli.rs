@@ -70,6 +70,14 @@ fn one_png_per_frame_changing_over_time_and_between_angles() {
     // The motion shows: frames differ over time.
     let mid = load(&fa[fa.len() / 2]);
     assert_ne!(first, mid);
+    // A shorter run into the same directory says the other frames are not its own.
+    render(
+        &kp,
+        &["--yaw", "90", "--size", "160x120", "--frames", "0..2"],
+        &a,
+    )
+    .success()
+    .stderr(contains("other frame_*.png files"));
     // The angles differ.
     assert_ne!(first, load(&fb[0]));
     // Something is drawn: the ink.
@@ -147,6 +155,9 @@ fn bad_requests_exit_2_and_leave_files_alone() {
         render(&kp, &args, &keep).code(2).stderr(contains(msg));
     }
     assert_eq!(std::fs::read(&keep).unwrap(), b"mine");
+    render(&kp, &[], &tmp.path().join("out.mp4"))
+        .code(2)
+        .stderr(contains("cannot write .mp4"));
     // A regular file where the frames directory should be.
     render(&kp, &[], &tmp.path().join("jj.json"))
         .code(2)

@@ -231,14 +231,31 @@ fn write_frames(
         .max()
         .map_or(1, |m| m.to_string().len())
         .max(5);
+    let name = |k: usize| format!("frame_{:0digits$}.png", indices[k]);
     selected.par_iter().try_for_each(|&k| -> Result<()> {
         let img = job.render(k)?;
         let png = encode_png(&img)?;
-        let name = format!("frame_{:0digits$}.png", indices[k]);
-        super::write_atomic(&dir.join(name), &png)?;
+        super::write_atomic(&dir.join(name(k)), &png)?;
         bar.inc(1);
         Ok(())
-    })
+    })?;
+    // Frames of an earlier run stay (nothing of the user's is deleted), but say so.
+    let ours: std::collections::HashSet<String> = selected.iter().map(|&k| name(k)).collect();
+    let others = std::fs::read_dir(dir)
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .filter_map(|e| e.file_name().into_string().ok())
+                .filter(|n| n.starts_with("frame_") && n.ends_with(".png") && !ours.contains(n))
+                .count()
+        })
+        .unwrap_or(0);
+    if others > 0 {
+        eprintln!(
+            "celcap: {} also holds {others} other frame_*.png files, not from this run",
+            dir.display()
+        );
+    }
+    Ok(())
 }
 
 /// The animated GIF: frames drawn, indexed into one palette and compressed on every core in
@@ -308,6 +325,13 @@ fn target(out: &Path) -> Result<Target> {
     match ext.as_deref() {
         Some("gif") => Ok(Target::Gif(out.to_path_buf())),
         Some("png") => Ok(Target::Png(out.to_path_buf())),
+        Some(e @ ("jpg" | "jpeg" | "webp" | "bmp" | "tif" | "tiff" | "apng" | "mp4" | "avi" | "mov" | "webm")) => {
+            Err(InputError::new(format!(
+                "{}: cannot write .{e}: give a directory for numbered PNG frames, a .gif, or a .png for one frame",
+                out.display()
+            ))
+            .into())
+        }
         _ => {
             if out.exists() && !out.is_dir() {
                 return Err(InputError::new(format!(
