@@ -356,3 +356,21 @@ fn framing_a_shot_fixed_or_following_the_root() {
     assert_eq!(f, Framing::Shot);
     assert_eq!(still[0], still[1]);
 }
+
+#[test]
+fn joints_the_solve_could_not_place_are_left_out_with_their_bones() {
+    let fig = figure(BLUE);
+    let view = View {
+        camera: OrbitCamera::new(90.0, 0.0),
+        viewport: VIEWPORT,
+    };
+    let mut p = pose();
+    p[2] = None;
+    let img = to_image(render_pose(&fig, &p, &view, &flat(0.0), W, H).unwrap());
+    let (_, bb) = silhouette(&img);
+    // Only the vertical bone: 0.2 either side, no bone reaching right to x = 310.
+    assert!(close_box(bb, [180, 40, 219, 279], 1), "{bb:?}");
+    // Nothing placed: an empty picture.
+    let img = to_image(render_pose(&fig, &[None, None, None], &view, &flat(0.0), W, H).unwrap());
+    assert_eq!(silhouette(&img).0, 0);
+}

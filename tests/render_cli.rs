@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use assert_cmd::cargo::cargo_bin_cmd;
+use predicates::prelude::PredicateBooleanExt;
 use predicates::str::contains;
 
 fn data(p: &str) -> PathBuf {
@@ -53,7 +54,9 @@ fn one_png_per_frame_changing_over_time_and_between_angles() {
     let b = tmp.path().join("above");
     render(&kp, &["--yaw", "90", "--size", "160x120"], &a)
         .success()
-        .stderr(contains("PNG frames"));
+        .stderr(contains("PNG frames"))
+        // stderr is not a terminal here: no progress bar.
+        .stderr(contains("rendering").not());
     render(
         &kp,
         &["--yaw", "-30", "--pitch", "40", "--size", "160x120"],
