@@ -43,7 +43,7 @@ pub struct RenderArgs {
     /// pose from the original camera) on the left, the new view on the right.
     #[arg(long)]
     pub side_by_side: bool,
-    /// Output: a directory for numbered PNG frames (made if missing), an .gif file for an
+    /// Output: a directory for numbered PNG frames (made if missing), a .gif file for an
     /// animation at the shot's frame rate, or a .png file when one frame is drawn.
     #[arg(short, long)]
     pub output: PathBuf,
