@@ -3,6 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use assert_cmd::cargo::cargo_bin_cmd;
+use predicates::prelude::PredicateBooleanExt;
 use predicates::str::contains;
 
 fn data(p: &str) -> PathBuf {
@@ -53,7 +54,9 @@ fn one_png_per_frame_changing_over_time_and_between_angles() {
     let b = tmp.path().join("above");
     render(&kp, &["--yaw", "90", "--size", "160x120"], &a)
         .success()
-        .stderr(contains("PNG frames"));
+        .stderr(contains("PNG frames"))
+        // stderr is not a terminal here: no progress bar.
+        .stderr(contains("rendering").not());
     render(
         &kp,
         &["--yaw", "-30", "--pitch", "40", "--size", "160x120"],
@@ -70,6 +73,14 @@ fn one_png_per_frame_changing_over_time_and_between_angles() {
     // The motion shows: frames differ over time.
     let mid = load(&fa[fa.len() / 2]);
     assert_ne!(first, mid);
+    // A shorter run into the same directory says the other frames are not its own.
+    render(
+        &kp,
+        &["--yaw", "90", "--size", "160x120", "--frames", "0..2"],
+        &a,
+    )
+    .success()
+    .stderr(contains("other frame_*.png files"));
     // The angles differ.
     assert_ne!(first, load(&fb[0]));
     // Something is drawn: the ink.
@@ -147,6 +158,9 @@ fn bad_requests_exit_2_and_leave_files_alone() {
         render(&kp, &args, &keep).code(2).stderr(contains(msg));
     }
     assert_eq!(std::fs::read(&keep).unwrap(), b"mine");
+    render(&kp, &[], &tmp.path().join("out.mp4"))
+        .code(2)
+        .stderr(contains("cannot write .mp4"));
     // A regular file where the frames directory should be.
     render(&kp, &[], &tmp.path().join("jj.json"))
         .code(2)

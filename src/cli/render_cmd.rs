@@ -12,7 +12,7 @@ use rayon::prelude::*;
 
 use super::solve_cmd::ShotArgs;
 use crate::error::{Error, InputError, Result};
-use crate::render::output::{encode_png, gif_delays, snap_for_gif, GifWriter};
+use crate::render::output::{encode_png, gif_delays, GifPalette, GifWriter};
 use crate::render::{CapsuleFigure, Figure, Framing, OriginalPanel, RenderJob, Style, View};
 use crate::solve::OrbitCamera;
 
@@ -43,7 +43,7 @@ pub struct RenderArgs {
     /// pose from the original camera) on the left, the new view on the right.
     #[arg(long)]
     pub side_by_side: bool,
-    /// Output: a directory for numbered PNG frames (made if missing), an .gif file for an
+    /// Output: a directory for numbered PNG frames (made if missing), a .gif file for an
     /// animation at the shot's frame rate, or a .png file when one frame is drawn.
     #[arg(short, long)]
     pub output: PathBuf,
@@ -210,7 +210,7 @@ fn progress(n: u64) -> ProgressBar {
     };
     let bar = ProgressBar::with_draw_target(Some(n), target);
     if let Ok(s) = ProgressStyle::with_template(
-        "rendering {bar:40} {pos}/{len} frames ({per_sec}, {eta} left)",
+        "rendering {bar:40} {pos}/{len} frames, {elapsed} ({eta} left)",
     ) {
         bar.set_style(s);
     }
@@ -231,18 +231,36 @@ fn write_frames(
         .max()
         .map_or(1, |m| m.to_string().len())
         .max(5);
+    let name = |k: usize| format!("frame_{:0digits$}.png", indices[k]);
     selected.par_iter().try_for_each(|&k| -> Result<()> {
         let img = job.render(k)?;
         let png = encode_png(&img)?;
-        let name = format!("frame_{:0digits$}.png", indices[k]);
-        super::write_atomic(&dir.join(name), &png)?;
+        super::write_atomic(&dir.join(name(k)), &png)?;
         bar.inc(1);
         Ok(())
-    })
+    })?;
+    // Frames of an earlier run stay (nothing of the user's is deleted), but say so.
+    let ours: std::collections::HashSet<String> = selected.iter().map(|&k| name(k)).collect();
+    let others = std::fs::read_dir(dir)
+        .map(|rd| {
+            rd.filter_map(|e| e.ok())
+                .filter_map(|e| e.file_name().into_string().ok())
+                .filter(|n| n.starts_with("frame_") && n.ends_with(".png") && !ours.contains(n))
+                .count()
+        })
+        .unwrap_or(0);
+    if others > 0 {
+        eprintln!(
+            "celcap: {} also holds {others} other frame_*.png files, not from this run",
+            dir.display()
+        );
+    }
+    Ok(())
 }
 
-/// The animated GIF: frames rendered (and snapped to a palette) on every core in batches while
-/// another thread encodes the previous batch in order; written atomically at the end.
+/// The animated GIF: frames drawn, indexed into one palette and compressed on every core in
+/// batches, while another thread writes the previous batch in order; written atomically at the
+/// end.
 fn write_gif(
     job: &RenderJob,
     figure: &dyn Figure,
@@ -253,37 +271,33 @@ fn write_gif(
 ) -> Result<()> {
     let mut keep = vec![job.style.background, job.style.ink, [0xff, 0xe0, 0x40]];
     keep.extend(figure.colours());
-    let batch = 2 * rayon::current_num_threads().max(1) * 4;
-    let (tx, rx) = mpsc::sync_channel::<Vec<(image::RgbaImage, u32)>>(1);
+    let palette = GifPalette::new(&keep);
+    let (w, h) = job.output_size();
+    let batch = 8 * rayon::current_num_threads().max(1);
+    let (tx, rx) = mpsc::sync_channel::<Vec<gif::Frame<'static>>>(1);
     std::thread::scope(|s| -> Result<()> {
-        let encoder = s.spawn(move || -> Result<Vec<u8>> {
-            let mut bytes = Vec::new();
-            {
-                let mut gif = GifWriter::new(&mut bytes)?;
-                for frames in rx {
-                    for (img, cs) in frames {
-                        gif.push(img, cs)?;
-                        bar.inc(1);
-                    }
+        let palette = &palette;
+        let writer = s.spawn(move || -> Result<Vec<u8>> {
+            let mut gif = GifWriter::new(Vec::new(), w, h, palette)?;
+            for frames in rx {
+                for f in &frames {
+                    gif.push(f)?;
+                    bar.inc(1);
                 }
             }
-            Ok(bytes)
+            gif.finish()
         });
         let mut failed = None;
         for (chunk, delays) in selected.chunks(batch).zip(delays.chunks(batch)) {
             let frames: Result<Vec<_>> = chunk
                 .par_iter()
                 .zip(delays.par_iter())
-                .map(|(&k, &cs)| {
-                    let mut img = job.render(k)?;
-                    snap_for_gif(&mut img, &keep);
-                    Ok((img, cs))
-                })
+                .map(|(&k, &cs)| palette.frame(&job.render(k)?, cs))
                 .collect();
             match frames {
                 Ok(f) => {
                     if tx.send(f).is_err() {
-                        break; // the encoder failed: its error is reported below
+                        break; // the writer failed: its error is reported below
                     }
                 }
                 Err(e) => {
@@ -293,9 +307,9 @@ fn write_gif(
             }
         }
         drop(tx);
-        let bytes = encoder
+        let bytes = writer
             .join()
-            .map_err(|_| Error::Other("the GIF encoder stopped".into()))??;
+            .map_err(|_| Error::Other("the GIF writer stopped".into()))??;
         if let Some(e) = failed {
             return Err(e);
         }
@@ -311,6 +325,13 @@ fn target(out: &Path) -> Result<Target> {
     match ext.as_deref() {
         Some("gif") => Ok(Target::Gif(out.to_path_buf())),
         Some("png") => Ok(Target::Png(out.to_path_buf())),
+        Some(e @ ("jpg" | "jpeg" | "webp" | "bmp" | "tif" | "tiff" | "apng" | "mp4" | "avi" | "mov" | "webm")) => {
+            Err(InputError::new(format!(
+                "{}: cannot write .{e}: give a directory for numbered PNG frames, a .gif, or a .png for one frame",
+                out.display()
+            ))
+            .into())
+        }
         _ => {
             if out.exists() && !out.is_dir() {
                 return Err(InputError::new(format!(
