@@ -3,15 +3,21 @@
 //! its skeleton and the undo history.
 
 pub mod edit;
+pub mod file;
 pub mod model;
+pub mod source;
+pub mod store;
 
 use glam::DVec2;
 
 pub use edit::Edit;
+pub use file::{looks_like_session, END_MARK};
 pub use model::{
     BitSource, FrameAnnotation, FrameSource, Interpolation, JointMark, RootRange, RootStrategy,
     SessionFile,
 };
+pub use source::FramePictures;
+pub use store::{OpenReport, SessionStore};
 
 use crate::skeleton::Skeleton;
 use crate::solve::{solve_observations, FrameObs, RootDepth, RootPlan, SolveOptions, Solved};
@@ -70,6 +76,16 @@ impl Session {
         e.apply(&mut self.file);
         self.undo.push(e.clone());
         Some(e)
+    }
+
+    /// The edit [`undo`](Self::undo) would undo.
+    pub fn peek_undo(&self) -> Option<&Edit> {
+        self.undo.last()
+    }
+
+    /// The edit [`redo`](Self::redo) would redo.
+    pub fn peek_redo(&self) -> Option<&Edit> {
+        self.redo.last()
     }
 
     pub fn can_undo(&self) -> bool {

@@ -34,7 +34,7 @@ pub struct SessionFile {
 }
 
 /// Where the pictures come from.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct FrameSource {
     /// A folder of PNG/JPEG frames, or a glob (`frames/*.png`), relative to the session file.
@@ -53,6 +53,19 @@ pub struct FrameSource {
     /// Per-picture holds that differ from `hold`: picture index -> frames shown.
     #[serde(default, skip_serializing_if = "BTreeMap::is_empty")]
     pub holds: BTreeMap<usize, usize>,
+}
+
+impl Default for FrameSource {
+    /// No pictures, 24 fps, every drawing shown once.
+    fn default() -> Self {
+        FrameSource {
+            frames: None,
+            fps: default_fps(),
+            frame_count: None,
+            hold: 1,
+            holds: BTreeMap::new(),
+        }
+    }
 }
 
 fn default_fps() -> f64 {
@@ -90,9 +103,9 @@ pub struct SegmentScale {
     pub user: Option<f64>,
 }
 
-/// A root-depth strategy over frames `start..=end`.
+/// A root-depth strategy over frames `start..=end`. (No `deny_unknown_fields`: serde cannot
+/// combine it with the flattened strategy.)
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
 pub struct RootRange {
     pub start: usize,
     pub end: usize,
