@@ -4,6 +4,7 @@
 
 pub mod edit;
 pub mod file;
+pub mod inbetween;
 pub mod model;
 pub mod source;
 pub mod store;
@@ -21,6 +22,19 @@ pub use store::{OpenReport, SessionStore};
 
 use crate::skeleton::Skeleton;
 use crate::solve::{solve_observations, FrameObs, RootDepth, RootPlan, SolveOptions, Solved};
+
+/// How a frame gets its joints.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrameStatus {
+    /// A key frame: its own clicks only.
+    Key,
+    /// Not a key, but with clicks of its own (others interpolated).
+    Own,
+    /// Joints interpolated between key frames.
+    Inbetween,
+    /// No joint at all (before the first key, after the last, or nothing clicked).
+    Empty,
+}
 
 /// A session in memory: the file, its skeleton, and unlimited undo/redo for this run.
 #[derive(Debug, Clone)]
@@ -111,12 +125,109 @@ impl Session {
         o
     }
 
-    /// The observations of every frame: key frames' own marks; other frames get their own marks
-    /// where they have them.
+    /// The observations of one frame, in-betweens included (see [`observations`](Self::observations)).
+    pub fn observation(&self, frame: usize) -> FrameObs {
+        let keys = inbetween::joint_keys(&self.file, &self.skeleton);
+        self.observation_with(frame, &keys)
+    }
+
+    fn observation_with(&self, frame: usize, keys: &[inbetween::JointKeys]) -> FrameObs {
+        let mut o = self.own_observation(frame);
+        if self.file.is_key(frame) {
+            return o;
+        }
+        for (j, k) in keys.iter().enumerate() {
+            if o.points[j].is_some() || self.own_mark_hides(frame, j) {
+                continue;
+            }
+            if let Some((p, d)) = k.at(frame, self.file.interpolation) {
+                o.points[j] = Some(p);
+                if o.depth[j].is_none() {
+                    o.depth[j] = d;
+                }
+            }
+        }
+        o
+    }
+
+    /// A mark of the joint on the frame that says "occluded" with no position: the user said
+    /// there is nothing to interpolate here.
+    fn own_mark_hides(&self, frame: usize, joint: usize) -> bool {
+        self.file
+            .mark(frame, self.skeleton.name(joint))
+            .is_some_and(|m| m.at.is_none())
+    }
+
+    /// The observations of every frame: key frames give their own marks; any other frame its own
+    /// marks where it has them and, for the other joints, positions interpolated between the
+    /// key frames around it that have the joint (linear or spline per the file's
+    /// `interpolation`), with the near/far bit of the nearer key.
     pub fn observations(&self) -> Vec<FrameObs> {
+        let keys = inbetween::joint_keys(&self.file, &self.skeleton);
         (0..self.frame_count)
-            .map(|f| self.own_observation(f))
+            .map(|f| self.observation_with(f, &keys))
             .collect()
+    }
+
+    /// How a frame gets its joints.
+    pub fn frame_status(&self, frame: usize) -> FrameStatus {
+        let own = self
+            .file
+            .frames
+            .get(&frame)
+            .is_some_and(|f| f.joints.values().any(|m| m.at.is_some()));
+        if self.file.is_key(frame) {
+            return FrameStatus::Key;
+        }
+        let o = self.observation(frame);
+        let n = o.points.iter().filter(|p| p.is_some()).count();
+        if n == 0 {
+            FrameStatus::Empty
+        } else if own {
+            FrameStatus::Own
+        } else {
+            FrameStatus::Inbetween
+        }
+    }
+
+    /// The edit that writes the bits a solve chose (where the user set none) back into the
+    /// session as proposed bits (`near?`/`far?`), on the marks the frames have of their own.
+    /// User bits are never touched. An empty batch when nothing changes.
+    pub fn edit_proposed_bits(&self, solved: &Solved) -> Edit {
+        let mut edits = Vec::new();
+        for (&frame, ann) in &self.file.frames {
+            let (Some(bits), Some(prop)) = (
+                solved.solution.bits.get(frame),
+                solved.solution.proposed.get(frame),
+            ) else {
+                continue;
+            };
+            for (name, m) in &ann.joints {
+                let Some(j) = self.skeleton.index_of(name) else {
+                    continue;
+                };
+                if m.at.is_none()
+                    || m.user_depth().is_some()
+                    || !prop.get(j).copied().unwrap_or(false)
+                {
+                    continue;
+                }
+                let Some(&b) = bits.get(j) else { continue };
+                let new = JointMark {
+                    depth: Some((b, BitSource::Proposed)),
+                    ..*m
+                };
+                if new != *m {
+                    edits.push(Edit::Joint {
+                        frame,
+                        joint: name.clone(),
+                        old: Some(*m),
+                        new: Some(new),
+                    });
+                }
+            }
+        }
+        Edit::Batch { edits }
     }
 
     /// Seconds of every frame.
@@ -168,5 +279,80 @@ impl Session {
             &self.times(),
             &self.solve_options(),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::skeleton::load_skeleton;
+    use crate::solve::Depth;
+
+    fn session() -> Session {
+        let file = SessionFile::new("human", FrameSource::default());
+        Session::new(file, load_skeleton("human").unwrap(), 10)
+    }
+
+    fn click(s: &mut Session, frame: usize, joint: &str, u: f64, v: f64, d: Option<Depth>) {
+        let m = JointMark {
+            at: Some([u, v]),
+            depth: d.map(|d| (d, BitSource::User)),
+            occluded: false,
+        };
+        let e = s.file.edit_joint(frame, joint, Some(m));
+        assert!(s.apply(e));
+    }
+
+    #[test]
+    fn in_betweens_are_interpolated_between_keys_only() {
+        let mut s = session();
+        click(&mut s, 2, "Hips", 100.0, 50.0, None);
+        click(&mut s, 2, "Spine", 100.0, 30.0, Some(Depth::Near));
+        click(&mut s, 6, "Hips", 140.0, 50.0, None);
+        click(&mut s, 6, "Spine", 140.0, 30.0, Some(Depth::Far));
+        s.apply(s.file.edit_interpolation(Interpolation::Linear));
+        let obs = s.observations();
+        assert_eq!(obs.len(), 10);
+        assert_eq!(obs[4].points[0], Some(DVec2::new(120.0, 50.0)));
+        assert_eq!(obs[3].depth[1], Some(Depth::Near));
+        assert_eq!(obs[5].depth[1], Some(Depth::Far));
+        assert!(obs[1].points[0].is_none() && obs[7].points[0].is_none());
+        assert_eq!(s.frame_status(2), FrameStatus::Key);
+        assert_eq!(s.frame_status(4), FrameStatus::Inbetween);
+        assert_eq!(s.frame_status(8), FrameStatus::Empty);
+        // An edit on an in-between makes it a key: its own clicks only from then on.
+        click(&mut s, 4, "Hips", 0.0, 0.0, None);
+        assert!(s.file.is_key(4));
+        let o = s.observation(4);
+        assert_eq!(o.points[0], Some(DVec2::ZERO));
+        assert!(o.points[1].is_none());
+        assert_eq!(s.observation(3).points[0], Some(DVec2::new(50.0, 25.0)));
+    }
+
+    #[test]
+    fn proposed_bits_are_written_back_without_touching_user_bits() {
+        let mut s = session();
+        click(&mut s, 0, "Hips", 100.0, 100.0, None);
+        click(&mut s, 0, "Spine", 100.0, 80.0, Some(Depth::Far));
+        click(&mut s, 0, "Chest", 100.0, 50.0, None);
+        click(&mut s, 0, "LeftShoulder", 120.0, 30.0, None);
+        click(&mut s, 0, "RightShoulder", 80.0, 30.0, None);
+        let solved = s.solve().unwrap();
+        let e = s.edit_proposed_bits(&solved);
+        assert!(s.apply(e));
+        let spine = s.file.mark(0, "Spine").unwrap();
+        assert_eq!(spine.depth, Some((Depth::Far, BitSource::User)));
+        let chest = s.file.mark(0, "Chest").unwrap();
+        assert!(matches!(chest.depth, Some((_, BitSource::Proposed))));
+        assert!(
+            s.file.mark(0, "Hips").unwrap().depth.is_none(),
+            "the root has no bit"
+        );
+        // Proposed bits are not fed back as the user's.
+        assert!(s.own_observation(0).depth[2].is_none());
+        let text = file::to_yaml(&s.file);
+        assert!(
+            text.contains("Chest: 100.0 50.0 near?") || text.contains("Chest: 100.0 50.0 far?")
+        );
     }
 }
