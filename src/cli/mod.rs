@@ -1,6 +1,7 @@
 //! The command line (clap). Each subcommand lives in its own module; this one parses and
 //! dispatches. Exit codes: 0 success, 2 bad input or usage, 1 anything else.
 
+mod session_cmd;
 mod skeleton_cmd;
 mod solve_cmd;
 mod synth_cmd;
@@ -30,6 +31,11 @@ pub enum Command {
     Solve(solve_cmd::SolveArgs),
     /// Make 2D keypoints from a BVH motion seen from a chosen angle (tests, benchmarks, examples).
     Synth(synth_cmd::SynthArgs),
+    /// Create an empty annotation session over a folder (or glob) of PNG/JPEG frames.
+    New(session_cmd::NewArgs),
+    /// Make an annotation session from 2D joints (celcap-keypoints/1, COCO, OpenPose,
+    /// AnimatedDrawings char_cfg.yaml).
+    Import(session_cmd::ImportArgs),
     /// List, show and check skeleton plugins.
     #[command(subcommand)]
     Skeleton(skeleton_cmd::SkeletonCmd),
@@ -59,6 +65,8 @@ where
         Command::Solve(a) => solve_cmd::run(&a),
         Command::Skeleton(c) => skeleton_cmd::run(&c),
         Command::Synth(a) => synth_cmd::run(&a),
+        Command::New(a) => session_cmd::run_new(&a),
+        Command::Import(a) => session_cmd::run_import(&a),
     }
 }
 

@@ -19,6 +19,18 @@ pub enum SkeletonCmd {
         /// A .yaml or .bvh file (or a plugin id).
         file: String,
     },
+    /// Make a skeleton plugin from an AnimatedDrawings char_cfg.yaml: its joints and topology,
+    /// bone lengths from the drawing (pixels), z offsets 0, to be edited.
+    FromDrawing {
+        /// The char_cfg.yaml.
+        char_cfg: std::path::PathBuf,
+        /// The plugin's id (default: the drawing's folder name).
+        #[arg(long)]
+        id: Option<String>,
+        /// Output .yaml (stdout if absent).
+        #[arg(short, long)]
+        output: Option<std::path::PathBuf>,
+    },
     /// Write a skeleton (from any source: a BVH file, an id) as an editable YAML plugin.
     Export {
         skeleton: String,
@@ -62,6 +74,32 @@ pub fn run(cmd: &SkeletonCmd) -> Result<()> {
                 s.all_rigid_triples().len()
             );
             Ok(())
+        }
+        SkeletonCmd::FromDrawing {
+            char_cfg,
+            id,
+            output,
+        } => {
+            let src = crate::formats::read_text(char_cfg)?;
+            let cfg = crate::formats::char_cfg::parse(&src).map_err(|e| e.in_file(char_cfg))?;
+            let id = id.clone().unwrap_or_else(|| {
+                char_cfg
+                    .canonicalize()
+                    .ok()
+                    .and_then(|p| {
+                        p.parent()
+                            .and_then(|d| d.file_name())
+                            .map(|n| n.to_string_lossy().into_owned())
+                    })
+                    .unwrap_or_else(|| "drawing".into())
+            });
+            let s = cfg.skeleton(&id).map_err(|e| e.in_file(char_cfg))?;
+            let text = format!(
+                "# Made by `celcap skeleton from-drawing` from {}: bone lengths are the drawing's\n# (pixels), z offsets 0. Edit the offsets' z, segments, contacts to suit the character.\n{}",
+                char_cfg.display(),
+                crate::skeleton::yaml::to_yaml(&s)
+            );
+            super::write_output(output.as_deref(), &text)
         }
         SkeletonCmd::Export { skeleton, output } => {
             let s = find_plugin(skeleton)?.skeleton()?;

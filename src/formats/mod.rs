@@ -1,6 +1,10 @@
 //! Files in and out. Every reader names the file in its errors and never panics on bad input.
 
+pub mod char_cfg;
+pub mod coco;
+pub mod imported;
 pub mod keypoints;
+pub mod openpose;
 pub mod positions;
 
 use std::path::Path;

@@ -4,6 +4,7 @@
 
 pub mod edit;
 pub mod file;
+pub mod import;
 pub mod inbetween;
 pub mod model;
 pub mod source;

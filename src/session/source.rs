@@ -85,9 +85,17 @@ pub fn is_glob(spec: &str) -> bool {
 }
 
 /// The pictures a frame spec names, relative to `base` (the session's folder): a folder (its
-/// PNG/JPEG files) or a glob whose wildcards are in the last path component
+/// PNG/JPEG files), one picture (a single drawing), or a glob whose wildcards are in the last path component
 /// (`frames/shot1_*.png`). Natural order. An error when the folder is missing or nothing matches.
 pub fn list_pictures(base: &Path, spec: &str) -> Result<Vec<PathBuf>> {
+    let single = base.join(spec);
+    if !is_glob(spec) && single.is_file() {
+        return if is_picture(&single) {
+            Ok(vec![single])
+        } else {
+            Err(InputError::new(format!("frames '{spec}': not a PNG or JPEG picture")).into())
+        };
+    }
     let (dir, pattern) = if is_glob(spec) {
         let (d, pat) = match spec.rfind('/') {
             Some(i) => (&spec[..i], &spec[i + 1..]),
