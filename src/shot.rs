@@ -27,6 +27,18 @@ pub struct Shot {
     pub images: Vec<Option<PathBuf>>,
     /// The input file.
     pub source: PathBuf,
+    /// For a session: how each frame got its joints, and what loading it found.
+    pub session: Option<SessionShot>,
+}
+
+/// What a shot loaded from a session knows beyond its observations.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct SessionShot {
+    /// Per frame: key, own clicks, in-between, or nothing.
+    pub status: Vec<crate::session::FrameStatus>,
+    /// Unsaved journal edits included (the session is open elsewhere or a run ended unsaved).
+    pub journal_edits: usize,
+    pub warnings: Vec<String>,
 }
 
 /// Default frame rate when the input gives none.
@@ -41,8 +53,9 @@ pub fn load_shot(input: &Path, skeleton: Option<&str>) -> Result<Shot> {
         .to_ascii_lowercase();
     match ext.as_str() {
         "json" => load_keypoints_shot(input, skeleton),
+        "yaml" | "yml" => load_session_shot(input, skeleton),
         _ => Err(InputError::new(format!(
-            "don't know how to read '.{ext}' here (expected a celcap-keypoints/1 .json file)"
+            "don't know how to read '.{ext}' here (expected a celcap-keypoints/1 .json file or a celcap-session/1 .yaml session)"
         ))
         .in_file(input)
         .into()),
@@ -83,6 +96,52 @@ fn load_keypoints_shot(input: &Path, skeleton: Option<&str>) -> Result<Shot> {
         },
         skeleton,
         source: input.to_path_buf(),
+        session: None,
+    })
+}
+
+/// A session: every frame (in-betweens interpolated), times from its fps, options from its
+/// settings, pictures from its frame source. Unsaved journal edits are included. The skeleton is
+/// the session's; a `--skeleton` that names another is refused.
+fn load_session_shot(input: &Path, skeleton: Option<&str>) -> Result<Shot> {
+    let (session, pictures, mut warnings, journal_edits) =
+        crate::session::store::load_current(input)?;
+    if let Some(spec) = skeleton {
+        let other = load_skeleton(spec)?;
+        if other.joints != session.skeleton.joints {
+            return Err(InputError::new(format!(
+                "the session names its skeleton ('{}'); --skeleton '{spec}' is a different one (leave --skeleton out for sessions)",
+                session.file.skeleton
+            ))
+            .in_file(input)
+            .into());
+        }
+    }
+    if journal_edits > 0 {
+        warnings.push(format!(
+            "includes {journal_edits} unsaved edits from the session's journal"
+        ));
+    }
+    let frames = session.observations();
+    let n = frames.len();
+    let status = session.frame_statuses();
+    Ok(Shot {
+        indices: (0..n).collect(),
+        images: (0..n)
+            .map(|f| pictures.picture(f).map(Path::to_path_buf))
+            .collect(),
+        times: session.times(),
+        times_given: true,
+        fps: session.file.source.fps,
+        options: session.solve_options(),
+        frames,
+        skeleton: session.skeleton,
+        source: input.to_path_buf(),
+        session: Some(SessionShot {
+            status,
+            journal_edits,
+            warnings,
+        }),
     })
 }
 

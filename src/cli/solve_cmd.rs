@@ -12,7 +12,8 @@ use crate::solve::Solved;
 /// Options every solving command shares.
 #[derive(Debug, Args, Clone)]
 pub struct ShotArgs {
-    /// The input: a celcap-keypoints/1 JSON file.
+    /// The input: a celcap-keypoints/1 JSON file, or a celcap-session/1 .yaml session (every
+    /// frame, in-betweens included; the session names its skeleton).
     pub input: PathBuf,
     /// The skeleton: a plugin id (human, cartoon, pikachu, ...) or a .yaml/.bvh file. Required
     /// for keypoints files.
@@ -59,6 +60,9 @@ pub fn run(a: &SolveArgs) -> Result<()> {
     let shot = a.shot.load()?;
     let solved = shot.solve()?;
     report(&solved, &shot, a.verbose);
+    if shot.session.is_some() {
+        session_report(&solved, &shot);
+    }
     let out =
         positions::frames_from_poses(&solved.solution.poses, &shot.indices, &shot.output_times());
     super::write_output(
@@ -111,4 +115,81 @@ pub fn report(solved: &Solved, shot: &Shot, verbose: bool) {
             );
         }
     }
+}
+
+/// Per-frame diagnostics of a session on stderr: how each frame got its joints, clamped bones,
+/// the frame's scale estimates, residuals; then the frames lacking clicks.
+pub fn session_report(solved: &Solved, shot: &Shot) {
+    use crate::session::FrameStatus;
+    let Some(info) = &shot.session else {
+        return;
+    };
+    for w in &info.warnings {
+        eprintln!("celcap: {}: {w}", shot.source.display());
+    }
+    let skeleton = &shot.skeleton;
+    let diags = crate::session::diagnose::diagnose(skeleton, &shot.frames, solved);
+    let n = skeleton.len();
+    let mut lacking: Vec<usize> = Vec::new();
+    for (f, d) in diags.iter().enumerate() {
+        let status = info.status.get(f).copied().unwrap_or(FrameStatus::Empty);
+        let kind = match status {
+            FrameStatus::Key => "key",
+            FrameStatus::Own => "own",
+            FrameStatus::Inbetween => "in-between",
+            FrameStatus::Empty => "NO CLICKS",
+        };
+        if status == FrameStatus::Empty {
+            lacking.push(f);
+            eprintln!("  frame {f:>5}: {kind}");
+            continue;
+        }
+        let clamped = if d.clamped.is_empty() {
+            "none".to_string()
+        } else {
+            d.clamped
+                .iter()
+                .map(|(j, px)| format!("{} +{px:.1}px", skeleton.name(*j)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let num = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.2}"));
+        eprintln!(
+            "  frame {f:>5}: {kind:<10} {}/{n} joints given, {} solved; clamped: {clamped}; scale: triple {} bound {}; residual: reprojection {:.3}px, bone length {:.3}px",
+            d.given,
+            d.solved,
+            num(d.scale_triple),
+            num(d.scale_bound),
+            d.reprojection_px,
+            d.length_px
+        );
+    }
+    if lacking.is_empty() {
+        eprintln!("celcap: every frame has clicks (own or in-between)");
+    } else {
+        eprintln!(
+            "celcap: {} frames lack clicks (before the first key frame, after the last, or nothing clicked): {}",
+            lacking.len(),
+            ranges(&lacking)
+        );
+    }
+}
+
+/// `0-3, 7, 9-12`.
+fn ranges(v: &[usize]) -> String {
+    let mut out: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < v.len() {
+        let mut j = i;
+        while j + 1 < v.len() && v[j + 1] == v[j] + 1 {
+            j += 1;
+        }
+        out.push(if i == j {
+            v[i].to_string()
+        } else {
+            format!("{}-{}", v[i], v[j])
+        });
+        i = j + 1;
+    }
+    out.join(", ")
 }

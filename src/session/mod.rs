@@ -2,6 +2,7 @@
 //! reads. [`model`] is the stored form, [`edit`] the invertible edits; [`Session`] holds a file,
 //! its skeleton and the undo history.
 
+pub mod diagnose;
 pub mod edit;
 pub mod file;
 pub mod import;
@@ -172,17 +173,28 @@ impl Session {
 
     /// How a frame gets its joints.
     pub fn frame_status(&self, frame: usize) -> FrameStatus {
+        self.status_with(frame, &self.observation(frame))
+    }
+
+    /// How every frame gets its joints.
+    pub fn frame_statuses(&self) -> Vec<FrameStatus> {
+        self.observations()
+            .iter()
+            .enumerate()
+            .map(|(f, o)| self.status_with(f, o))
+            .collect()
+    }
+
+    fn status_with(&self, frame: usize, o: &FrameObs) -> FrameStatus {
+        if self.file.is_key(frame) {
+            return FrameStatus::Key;
+        }
         let own = self
             .file
             .frames
             .get(&frame)
             .is_some_and(|f| f.joints.values().any(|m| m.at.is_some()));
-        if self.file.is_key(frame) {
-            return FrameStatus::Key;
-        }
-        let o = self.observation(frame);
-        let n = o.points.iter().filter(|p| p.is_some()).count();
-        if n == 0 {
+        if o.points.iter().all(|p| p.is_none()) {
             FrameStatus::Empty
         } else if own {
             FrameStatus::Own

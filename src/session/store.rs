@@ -245,6 +245,47 @@ pub fn load(path: &Path) -> Result<(Session, FramePictures, Vec<String>)> {
     build(path, file)
 }
 
+/// Loads a session as it currently is, without locking it: the file plus the edits of a leftover
+/// journal (of a run still open or one that ended without saving), replayed in memory only.
+/// Returns the session, its pictures, warnings, and how many journal edits were included.
+pub fn load_current(path: &Path) -> Result<(Session, FramePictures, Vec<String>, usize)> {
+    let (mut session, pictures, mut warnings) = load(path)?;
+    let (entries, _, damage) = read_journal(&journal_path(path))?;
+    if let Some(d) = damage {
+        warnings.push(format!(
+            "{}: {d}; included the edits before it",
+            journal_path(path).display()
+        ));
+    }
+    let n = entries.len();
+    for e in entries {
+        replay(&mut session, e);
+    }
+    Ok((session, pictures, warnings, n))
+}
+
+fn replay(session: &mut Session, e: Entry) {
+    match e {
+        Entry::Apply { edit } => {
+            session.apply(edit);
+        }
+        Entry::Undo { edit } => {
+            if session.peek_undo().map(Edit::inverse).as_ref() == Some(&edit) {
+                session.undo();
+            } else {
+                session.apply(edit);
+            }
+        }
+        Entry::Redo { edit } => {
+            if session.peek_redo() == Some(&edit) {
+                session.redo();
+            } else {
+                session.apply(edit);
+            }
+        }
+    }
+}
+
 fn build(path: &Path, file: SessionFile) -> Result<(Session, FramePictures, Vec<String>)> {
     let mut warnings = Vec::new();
     let skeleton = load_session_skeleton(path, &file)?;
@@ -333,7 +374,7 @@ impl SessionStore {
             dirty_since: None,
         };
         for e in entries {
-            store.replay(e);
+            replay(&mut store.session, e);
             report.replayed += 1;
         }
         if report.replayed > 0 {
@@ -372,28 +413,6 @@ impl SessionStore {
         drop(lock);
         let (store, _) = SessionStore::open(path)?;
         Ok(store)
-    }
-
-    fn replay(&mut self, e: Entry) {
-        match e {
-            Entry::Apply { edit } => {
-                self.session.apply(edit);
-            }
-            Entry::Undo { edit } => {
-                if self.session.peek_undo().map(Edit::inverse).as_ref() == Some(&edit) {
-                    self.session.undo();
-                } else {
-                    self.session.apply(edit);
-                }
-            }
-            Entry::Redo { edit } => {
-                if self.session.peek_redo() == Some(&edit) {
-                    self.session.redo();
-                } else {
-                    self.session.apply(edit);
-                }
-            }
-        }
     }
 
     fn append(&mut self, e: &Entry) -> Result<()> {
