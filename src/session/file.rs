@@ -18,7 +18,7 @@ pub const END_MARK: &str = "# end of celcap session";
 pub fn parse(src: &str) -> Result<SessionFile, InputError> {
     // A syntax error first (it has the most precise location), then the format, then the fields.
     let value: serde_yaml::Value =
-        serde_yaml::from_str(src).map_err(|e| InputError::from_yaml(&e))?;
+        serde_yaml::from_str(src).map_err(|e| unclosed_bracket(src, InputError::from_yaml(&e)))?;
     let format = value.get("format").and_then(|f| f.as_str());
     match format {
         Some(FORMAT) => {}
@@ -47,6 +47,47 @@ pub fn parse(src: &str) -> Result<SessionFile, InputError> {
     Ok(file)
 }
 
+/// The YAML parser notices an unclosed `[` or `{` only on a later line: point at the line that
+/// opened it.
+fn unclosed_bracket(src: &str, e: InputError) -> InputError {
+    let Some(at) = e.location.line else {
+        return e;
+    };
+    if !(e.message.contains("expected ',' or ']'") || e.message.contains("expected ',' or '}'")) {
+        return e;
+    }
+    let mut depth = 0i32;
+    let mut opened: Option<(usize, usize)> = None;
+    for (i, line) in src.lines().enumerate().take(at) {
+        for (c, ch) in line.chars().enumerate() {
+            match ch {
+                '[' | '{' => {
+                    if depth == 0 {
+                        opened = Some((i + 1, c + 1));
+                    }
+                    depth += 1;
+                }
+                ']' | '}' => depth -= 1,
+                _ => {}
+            }
+        }
+        if i + 1 < at && depth > 0 {
+            // Still open at the end of a line before the error: that is the culprit.
+            let (l, c) = opened.unwrap_or((i + 1, 1));
+            return InputError {
+                location: crate::error::Location {
+                    line: Some(l),
+                    column: Some(c),
+                    ..e.location
+                },
+                message: format!("{} (the bracket opened here is never closed)", e.message),
+            };
+        }
+        depth = depth.max(0);
+    }
+    e
+}
+
 /// A saved file's last non-blank line is the end mark.
 fn check_end(src: &str) -> Result<(), InputError> {
     let lines: Vec<&str> = src.lines().collect();
@@ -67,8 +108,10 @@ fn check_end(src: &str) -> Result<(), InputError> {
 }
 
 fn validate(f: &SessionFile, src: &str) -> Result<(), InputError> {
-    let at = |needle: &str| line_of(src, needle);
-    let bad = |msg: String, needle: &str| Err(InputError::new(msg).at(at(needle), None));
+    let bad = |msg: String, needle: &str| {
+        let (l, c) = line_col(src, needle);
+        Err(InputError::new(msg).at(l, c))
+    };
     let s = &f.source;
     if !(s.fps.is_finite() && s.fps > 0.0) {
         return bad(
@@ -126,6 +169,16 @@ fn validate(f: &SessionFile, src: &str) -> Result<(), InputError> {
         }
     }
     Ok(())
+}
+
+/// Line and column (1-based) of the first occurrence of `needle`.
+pub fn line_col(src: &str, needle: &str) -> (Option<usize>, Option<usize>) {
+    for (i, l) in src.lines().enumerate() {
+        if let Some(b) = l.find(needle) {
+            return (Some(i + 1), Some(l[..b].chars().count() + 1));
+        }
+    }
+    (None, None)
 }
 
 /// The canonical text of a session (ends with [`END_MARK`]).
@@ -199,10 +252,13 @@ pub fn load_session_skeleton(session_path: &Path, file: &SessionFile) -> Result<
             location: if ie.location.file.is_some() {
                 ie.location
             } else {
-                crate::error::Location {
-                    file: Some(session_path.display().to_string()),
-                    line: line_of(&to_yaml(file), "skeleton:"),
-                    column: None,
+                {
+                    let (line, column) = line_col(&to_yaml(file), "skeleton:");
+                    crate::error::Location {
+                        file: Some(session_path.display().to_string()),
+                        line,
+                        column,
+                    }
                 }
             },
         }),
