@@ -612,3 +612,47 @@ fn celcap_new_makes_a_session_over_pictures_with_holds() {
     );
     assert!(!d.path().join("shots/b.yaml").exists());
 }
+
+#[test]
+fn the_example_sessions_load_and_solve() {
+    let mut n = 0;
+    for entry in std::fs::read_dir(data("sessions")).unwrap() {
+        let p = entry.unwrap().path();
+        if !celcap::session::looks_like_session(&p) {
+            continue;
+        }
+        n += 1;
+        let text = std::fs::read_to_string(&p).unwrap();
+        let file =
+            celcap::session::file::parse(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+        // Saved by this version: writing it again gives the same bytes.
+        assert_eq!(
+            celcap::session::file::to_yaml(&file),
+            text,
+            "{}",
+            p.display()
+        );
+        let shot = celcap::shot::load_shot(&p, None).unwrap();
+        assert!(
+            shot.session.as_ref().unwrap().warnings.is_empty(),
+            "{}",
+            p.display()
+        );
+        shot.solve().unwrap();
+    }
+    assert!(n >= 3);
+}
+
+#[test]
+fn the_documented_example_parses() {
+    let doc = std::fs::read_to_string(data("docs/session-format.md")).unwrap();
+    let start = doc.find("```yaml\n").unwrap() + 8;
+    let end = start + doc[start..].find("```").unwrap();
+    let f = celcap::session::file::parse(&doc[start..end]).unwrap();
+    assert_eq!(f.source.hold, 2);
+    assert_eq!(
+        f.mark(0, "RightKnee").unwrap().depth,
+        Some((Depth::Far, BitSource::Proposed))
+    );
+    assert!(f.mark(0, "RightWrist").unwrap().at.is_none());
+}
