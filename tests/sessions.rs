@@ -656,3 +656,67 @@ fn the_documented_example_parses() {
     );
     assert!(f.mark(0, "RightWrist").unwrap().at.is_none());
 }
+
+#[test]
+fn solve_writes_proposed_bits_back_into_a_session() {
+    let d = tempfile::tempdir().unwrap();
+    let kp = data("sessions/example-keypoints.json");
+    let bvh = data("tests/data/jumping_jacks.bvh");
+    ok(&run(
+        &[
+            "import",
+            kp.to_str().unwrap(),
+            "--skeleton",
+            bvh.to_str().unwrap(),
+            "-o",
+            "s.yaml",
+        ],
+        d.path(),
+    ));
+    let path = d.path().join("s.yaml");
+    // Drop the user's bits of one frame, so the solve proposes them.
+    let (mut s, _) = SessionStore::open(&path).unwrap();
+    let marks: Vec<(String, JointMark)> = s.session.file.frames[&3]
+        .joints
+        .iter()
+        .map(|(n, m)| (n.clone(), *m))
+        .collect();
+    for (name, m) in &marks {
+        let e = s
+            .session
+            .file
+            .edit_joint(3, name, Some(JointMark { depth: None, ..*m }));
+        s.apply(e).unwrap();
+    }
+    s.save().unwrap();
+    drop(s);
+    ok(&run(
+        &["solve", "s.yaml", "--write-proposed", "-o", "-"],
+        d.path(),
+    ));
+    let f = celcap::session::file::read(&path).unwrap();
+    let proposed = f.frames[&3]
+        .joints
+        .values()
+        .filter(|m| matches!(m.depth, Some((_, BitSource::Proposed))))
+        .count();
+    assert!(proposed > 20, "{proposed}");
+    // Other frames keep the user's bits.
+    assert!(f.frames[&4]
+        .joints
+        .values()
+        .all(|m| !matches!(m.depth, Some((_, BitSource::Proposed)))));
+    assert!(!store::lock_path(&path).exists());
+    // A keypoints file is refused.
+    let o = run(
+        &[
+            "solve",
+            kp.to_str().unwrap(),
+            "--skeleton",
+            bvh.to_str().unwrap(),
+            "--write-proposed",
+        ],
+        d.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+}

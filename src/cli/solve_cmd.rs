@@ -54,6 +54,10 @@ pub struct SolveArgs {
     /// Print one diagnostic line per frame on stderr.
     #[arg(short, long)]
     pub verbose: bool,
+    /// For a session: write the bits the solve chose (where the user set none) back into the
+    /// session as proposed bits (`near?`/`far?`) and save it.
+    #[arg(long)]
+    pub write_proposed: bool,
 }
 
 pub fn run(a: &SolveArgs) -> Result<()> {
@@ -62,6 +66,9 @@ pub fn run(a: &SolveArgs) -> Result<()> {
     report(&solved, &shot, a.verbose);
     if shot.session.is_some() {
         session_report(&solved, &shot);
+    }
+    if a.write_proposed {
+        write_proposed(&solved, &shot)?;
     }
     let out =
         positions::frames_from_poses(&solved.solution.poses, &shot.indices, &shot.output_times());
@@ -192,4 +199,31 @@ fn ranges(v: &[usize]) -> String {
         i = j + 1;
     }
     out.join(", ")
+}
+
+/// Writes the solve's proposed bits into the session (locked, journaled, saved).
+fn write_proposed(solved: &Solved, shot: &Shot) -> Result<()> {
+    if shot.session.is_none() {
+        return Err(InputError::new(
+            "--write-proposed needs a session (.yaml), not a keypoints file",
+        )
+        .in_file(&shot.source)
+        .into());
+    }
+    let (mut store, _) = crate::session::SessionStore::open(&shot.source)?;
+    if store.session.frame_count != solved.solution.poses.len() {
+        return Err(crate::Error::Other(format!(
+            "{}: the session changed while solving; solve again",
+            shot.source.display()
+        )));
+    }
+    let edit = store.session.edit_proposed_bits(solved);
+    let n = match &edit {
+        crate::session::Edit::Batch { edits } => edits.len(),
+        _ => 1,
+    };
+    store.apply(edit)?;
+    store.save()?;
+    eprintln!("celcap: {}: wrote {n} proposed bits", shot.source.display());
+    Ok(())
 }

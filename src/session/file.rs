@@ -245,7 +245,12 @@ pub fn skeleton_spec(session_path: &Path, spec: &str) -> String {
 }
 
 /// Loads the skeleton a session names (a path relative to the session file, or a plugin id).
-pub fn load_session_skeleton(session_path: &Path, file: &SessionFile) -> Result<Skeleton> {
+/// `src` is the session's text, to point at its `skeleton:` line (else the canonical text's).
+pub fn load_session_skeleton(
+    session_path: &Path,
+    file: &SessionFile,
+    src: Option<&str>,
+) -> Result<Skeleton> {
     load_skeleton(&skeleton_spec(session_path, &file.skeleton)).map_err(|e| match e {
         Error::Input(ie) => Error::Input(InputError {
             message: format!("skeleton '{}': {}", file.skeleton, ie.message),
@@ -253,7 +258,15 @@ pub fn load_session_skeleton(session_path: &Path, file: &SessionFile) -> Result<
                 ie.location
             } else {
                 {
-                    let (line, column) = line_col(&to_yaml(file), "skeleton:");
+                    let canonical;
+                    let text = match src {
+                        Some(t) => t,
+                        None => {
+                            canonical = to_yaml(file);
+                            &canonical
+                        }
+                    };
+                    let (line, column) = line_col(text, "skeleton:");
                     crate::error::Location {
                         file: Some(session_path.display().to_string()),
                         line,

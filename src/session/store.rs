@@ -19,7 +19,9 @@ use super::{Edit, Session, SessionFile};
 /// Changes older than this are saved by [`SessionStore::save_if_due`].
 pub const AUTOSAVE_AFTER: Duration = Duration::from_secs(3);
 
-/// An open session file: the session in memory, its lock, its journal.
+/// An open session file: the session in memory, its lock, its journal. Make every change through
+/// [`apply`](Self::apply), [`undo`](Self::undo) and [`redo`](Self::redo) (not `session.apply`),
+/// or it is not journaled.
 #[derive(Debug)]
 pub struct SessionStore {
     pub session: Session,
@@ -242,7 +244,7 @@ fn write_atomic(path: &Path, bytes: &[u8], no_overwrite: bool) -> Result<()> {
 pub fn load(path: &Path) -> Result<(Session, FramePictures, Vec<String>)> {
     let src = crate::formats::read_text(path)?;
     let file = parse(&src).map_err(|e| e.in_file(path))?;
-    build(path, file)
+    build(path, file, Some(&src))
 }
 
 /// Loads a session as it currently is, without locking it: the file plus the edits of a leftover
@@ -286,9 +288,13 @@ fn replay(session: &mut Session, e: Entry) {
     }
 }
 
-fn build(path: &Path, file: SessionFile) -> Result<(Session, FramePictures, Vec<String>)> {
+fn build(
+    path: &Path,
+    file: SessionFile,
+    src: Option<&str>,
+) -> Result<(Session, FramePictures, Vec<String>)> {
     let mut warnings = Vec::new();
-    let skeleton = load_session_skeleton(path, &file)?;
+    let skeleton = load_session_skeleton(path, &file, src)?;
     let pictures = match resolve(&base_dir(path), &file.source) {
         Ok(p) => p,
         Err(e) => {
@@ -400,7 +406,7 @@ impl SessionStore {
         parse(&text).map_err(|e| e.in_file(path))?;
         let mut warnings = Vec::new();
         let lock = Lock::acquire(path, &mut warnings)?;
-        build(path, file.clone())?;
+        build(path, file.clone(), None)?;
         if journal_path(path).exists() {
             return Err(InputError::new(format!(
                 "a journal {} from an earlier session of that name is in the way; move it away first",
