@@ -720,3 +720,111 @@ fn solve_writes_proposed_bits_back_into_a_session() {
     );
     assert_eq!(o.status.code(), Some(2));
 }
+
+#[test]
+fn coco_and_openpose_import_onto_human_and_solve() {
+    let d = tempfile::tempdir().unwrap();
+    // A standing figure, COCO-17 order, pixels.
+    let pts: [(f64, f64); 17] = [
+        (300.0, 100.0),
+        (310.0, 90.0),
+        (290.0, 90.0),
+        (320.0, 95.0),
+        (280.0, 95.0),
+        (340.0, 150.0),
+        (260.0, 150.0),
+        (350.0, 220.0),
+        (250.0, 220.0),
+        (355.0, 290.0),
+        (245.0, 290.0),
+        (325.0, 300.0),
+        (275.0, 300.0),
+        (330.0, 400.0),
+        (270.0, 400.0),
+        (330.0, 500.0),
+        (270.0, 500.0),
+    ];
+    let mut kp = Vec::new();
+    for (u, v) in pts {
+        kp.extend([u, v, 2.0]);
+    }
+    let coco = serde_json::json!({
+        "images": [{"id": 1, "file_name": "a.png"}, {"id": 2, "file_name": "b.png"}],
+        "annotations": [{"image_id": 1, "keypoints": kp}, {"image_id": 2, "keypoints": kp}],
+        "categories": [{"id": 1, "name": "person", "keypoints": celcap::formats::coco::COCO17}]
+    });
+    std::fs::write(d.path().join("coco.json"), coco.to_string()).unwrap();
+    ok(&run(
+        &["import", "coco.json", "--skeleton", "human", "-o", "c.yaml"],
+        d.path(),
+    ));
+    let shot = celcap::shot::load_shot(&d.path().join("c.yaml"), None).unwrap();
+    assert_eq!(shot.frames.len(), 2);
+    let hips = shot.skeleton.index_of("Hips").unwrap();
+    assert_eq!(
+        shot.frames[0].points[hips],
+        Some(glam::DVec2::new(300.0, 300.0))
+    );
+    let solved = shot.solve().unwrap();
+    assert!(solved.solution.poses[0].joints.iter().flatten().count() >= 15);
+    // A map given by hand wins over the built-in one.
+    ok(&run(
+        &[
+            "import",
+            "coco.json",
+            "--skeleton",
+            "human",
+            "-o",
+            "m.yaml",
+            "--map",
+            "Hips=left_hip",
+            "--map",
+            "Spine=nose",
+        ],
+        d.path(),
+    ));
+    let f = celcap::session::file::read(&d.path().join("m.yaml")).unwrap();
+    assert_eq!(f.mark(0, "Hips").unwrap().at, Some([325.0, 300.0]));
+    assert!(
+        f.mark(0, "LeftKnee").is_none(),
+        "only the map and same names are used"
+    );
+    // OpenPose BODY_25, a folder of frames.
+    let op = d.path().join("op");
+    std::fs::create_dir(&op).unwrap();
+    let body25: Vec<f64> = (0..25)
+        .flat_map(|i| [300.0 + i as f64, 100.0 + 15.0 * i as f64, 0.9])
+        .collect();
+    for i in [1, 2, 10] {
+        let j = serde_json::json!({"version": 1.3, "people": [{"pose_keypoints_2d": body25}]});
+        std::fs::write(
+            op.join(format!("clip_{i:012}_keypoints.json")),
+            j.to_string(),
+        )
+        .unwrap();
+    }
+    ok(&run(
+        &["import", "op", "--skeleton", "human", "-o", "o.yaml"],
+        d.path(),
+    ));
+    let f = celcap::session::file::read(&d.path().join("o.yaml")).unwrap();
+    assert_eq!(f.key_frames(), [0, 1, 2]);
+    assert_eq!(
+        f.mark(0, "Hips").unwrap().at,
+        Some([308.0, 220.0]),
+        "MidHip"
+    );
+    // Malformed input: exit 2 naming the file, nothing written.
+    std::fs::write(
+        d.path().join("bad.json"),
+        "{\"annotations\": [{\"image_id\": 1, \"keypoints\": [1, 2]}]}",
+    )
+    .unwrap();
+    let o = run(
+        &["import", "bad.json", "--skeleton", "human", "-o", "b.yaml"],
+        d.path(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("bad.json"));
+    assert!(!d.path().join("b.yaml").exists());
+}

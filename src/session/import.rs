@@ -330,21 +330,32 @@ pub fn to_session(
 ) -> Result<(SessionFile, Vec<String>)> {
     let mut warnings = imported.warnings.clone();
     let names = imported.names();
-    let identity = names.iter().any(|n| skeleton.index_of(n).is_some());
-    let builtin;
+    // How many skeleton joints a map (or none: same names) gives on some frame.
+    let coverage = |m: Option<&JointMap>| -> usize {
+        skeleton
+            .joints
+            .iter()
+            .filter(|j| {
+                imported.frames.iter().any(|f| match m {
+                    Some(m) => m.point(&j.name, f).is_some(),
+                    None => f.joints.contains_key(&j.name),
+                })
+            })
+            .count()
+    };
+    let builtin = JointMap::builtin(&imported.kind);
     let map: Option<&JointMap> = match map {
         Some(m) => Some(m),
-        None if identity => None,
-        None => {
-            builtin = JointMap::builtin(&imported.kind);
-            if builtin.is_some() {
+        None => match &builtin {
+            Some(b) if coverage(Some(b)) > coverage(None) => {
                 warnings.push(format!(
-                    "no joint name matches the skeleton '{}': used the built-in {} map (give --map to choose)",
-                    skeleton.id, imported.kind
+                    "used the built-in {} joint-name map onto the skeleton '{}' (give --map to choose)",
+                    imported.kind, skeleton.id
                 ));
+                Some(b)
             }
-            builtin.as_ref()
-        }
+            _ => None,
+        },
     };
     if let Some(m) = map {
         let unknown: Vec<&str> = m

@@ -694,6 +694,33 @@ mod tests {
     }
 
     #[test]
+    fn a_crash_between_the_rename_and_clearing_the_journal_is_harmless() {
+        let d = tempfile::tempdir().unwrap();
+        let path = d.path().join("shot.yaml");
+        let mut s = new_store(d.path());
+        for (i, j) in ["Hips", "Spine", "Hips"].iter().enumerate() {
+            let e = s
+                .session
+                .file
+                .edit_joint(i, j, Some(JointMark::at(i as f64, 1.0)));
+            s.apply(e).unwrap();
+        }
+        s.undo().unwrap();
+        let e = s.session.file.edit_key(7, true);
+        s.apply(e).unwrap();
+        let journal = std::fs::read(journal_path(&path)).unwrap();
+        s.save().unwrap();
+        let expect = s.session.file.clone();
+        std::mem::forget(s);
+        std::fs::remove_file(lock_path(&path)).unwrap();
+        // The journal of edits already saved is still there.
+        std::fs::write(journal_path(&path), journal).unwrap();
+        let (s, rep) = SessionStore::open(&path).unwrap();
+        assert_eq!(rep.replayed, 5);
+        assert_eq!(s.session.file, expect);
+    }
+
+    #[test]
     fn save_if_due_waits_for_changes_to_age() {
         let d = tempfile::tempdir().unwrap();
         let mut s = new_store(d.path());
