@@ -135,6 +135,22 @@ pub fn session_report(solved: &Solved, shot: &Shot) {
         eprintln!("celcap: {}: {w}", shot.source.display());
     }
     let skeleton = &shot.skeleton;
+    if !skeleton.segments.is_empty() {
+        let segs: Vec<String> = skeleton
+            .segments
+            .iter()
+            .enumerate()
+            .map(|(i, seg)| {
+                let est = solved.estimate.segments.get(i).copied().unwrap_or(1.0);
+                let used = solved.scales.segments.get(i).copied().unwrap_or(1.0);
+                match shot.options.segment_scales.get(i).copied().flatten() {
+                    Some(u) => format!("{} {used:.3} (user {u:.3}, estimate {est:.3})", seg.name),
+                    None => format!("{} {used:.3} (estimate)", seg.name),
+                }
+            })
+            .collect();
+        eprintln!("celcap: segment scales: {}", segs.join(", "));
+    }
     let diags = crate::session::diagnose::diagnose(skeleton, &shot.frames, solved);
     let n = skeleton.len();
     let mut lacking: Vec<usize> = Vec::new();
