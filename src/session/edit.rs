@@ -82,11 +82,16 @@ impl Edit {
             } => {
                 match new {
                     Some(m) => {
+                        let mut m = *m;
+                        // A joint without a position is an occluded one (the file says so).
+                        if m.at.is_none() {
+                            m.occluded = true;
+                        }
                         file.frames
                             .entry(*frame)
                             .or_default()
                             .joints
-                            .insert(joint.clone(), *m);
+                            .insert(joint.clone(), m);
                     }
                     None => {
                         if let Some(f) = file.frames.get_mut(frame) {
@@ -111,6 +116,67 @@ impl Edit {
             Edit::RootDepth { new, .. } => file.root_depth = new.clone(),
             Edit::Interpolation { new, .. } => file.interpolation = *new,
             Edit::Batch { edits } => edits.iter().for_each(|e| e.apply(file)),
+        }
+    }
+
+    /// Checks the new values can be stored: finite coordinates, positive scales, root ranges in
+    /// order with finite parameters.
+    pub fn check(&self) -> Result<(), String> {
+        let positive = |v: &Option<f64>, what: &str| match v {
+            Some(x) if !(x.is_finite() && *x > 0.0) => {
+                Err(format!("{what} must be a positive number, not {x}"))
+            }
+            _ => Ok(()),
+        };
+        match self {
+            Edit::Joint {
+                frame, joint, new, ..
+            } => {
+                if joint.trim().is_empty() || joint.contains(['\n', '\r']) {
+                    return Err(format!("frame {frame}: '{joint}' is not a joint name"));
+                }
+                if let Some(JointMark {
+                    at: Some([u, v]), ..
+                }) = new
+                {
+                    if !(u.is_finite() && v.is_finite()) {
+                        return Err(format!(
+                            "frame {frame}, {joint}: coordinates must be finite, not {u} {v}"
+                        ));
+                    }
+                }
+                Ok(())
+            }
+            Edit::Key { .. } | Edit::Interpolation { .. } => Ok(()),
+            Edit::SegmentScale { segment, new, .. } => {
+                positive(new, &format!("the scale of segment '{segment}'"))
+            }
+            Edit::GlobalScale { new, .. } => positive(new, "pixels per unit"),
+            Edit::RootDepth { new, .. } => {
+                for r in new {
+                    if r.start > r.end {
+                        return Err(format!(
+                            "root depth range {}..{} starts after it ends",
+                            r.start, r.end
+                        ));
+                    }
+                    match &r.strategy {
+                        super::model::RootStrategy::Manual { z } if !z.is_finite() => {
+                            return Err(format!("root depth z must be finite, not {z}"))
+                        }
+                        super::model::RootStrategy::Scale { distance }
+                            if !(distance.is_finite() && *distance > 0.0) =>
+                        {
+                            return Err(format!(
+                                "root depth distance must be a positive number, not {distance}"
+                            ))
+                        }
+                        _ => {}
+                    }
+                }
+                Ok(())
+            }
+            Edit::Batch { edits } => edits.iter().try_for_each(Edit::check),
         }
     }
 

@@ -396,6 +396,14 @@ mod round_trip {
             },
         );
         a.joints.insert(
+            "mixamorig:Left Toe #1".into(),
+            JointMark {
+                at: Some([-0.0, 12.0]),
+                depth: None,
+                occluded: false,
+            },
+        );
+        a.joints.insert(
             "RightHand".into(),
             JointMark {
                 at: None,

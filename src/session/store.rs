@@ -443,6 +443,8 @@ impl SessionStore {
         if edit.is_noop() {
             return Ok(false);
         }
+        edit.check()
+            .map_err(|m| InputError::new(format!("edit refused: {m}")).in_file(&self.path))?;
         self.append(&Entry::Apply { edit: edit.clone() })?;
         self.session.apply(edit);
         self.touched();
@@ -473,7 +475,15 @@ impl SessionStore {
 
     /// Rewrites the session file atomically, then clears the journal.
     pub fn save(&mut self) -> Result<()> {
-        write_atomic(&self.path, to_yaml(&self.session.file).as_bytes(), false)?;
+        let text = to_yaml(&self.session.file);
+        // Never write a file that would not open again.
+        parse(&text).map_err(|e| {
+            Error::Other(format!(
+                "{}: not saved: the session would not read back ({e}); the edits are safe in the journal",
+                self.path.display()
+            ))
+        })?;
+        write_atomic(&self.path, text.as_bytes(), false)?;
         // A crash between the rename and this leaves a journal whose edits are already in the
         // file: replaying them sets the same values again (edits set values, they do not add).
         self.journal
@@ -718,6 +728,33 @@ mod tests {
         let (s, rep) = SessionStore::open(&path).unwrap();
         assert_eq!(rep.replayed, 5);
         assert_eq!(s.session.file, expect);
+    }
+
+    #[test]
+    fn edits_with_values_that_cannot_be_stored_are_refused() {
+        let d = tempfile::tempdir().unwrap();
+        let mut s = new_store(d.path());
+        let e = s
+            .session
+            .file
+            .edit_joint(0, "Hips", Some(JointMark::at(f64::NAN, 1.0)));
+        assert!(s.apply(e).is_err());
+        let e = s.session.file.edit_global_scale(Some(-1.0));
+        assert!(s.apply(e).is_err());
+        assert!(!s.is_dirty());
+        // A mark without a position is stored as occluded, so it reads back.
+        let e = s.session.file.edit_joint(
+            0,
+            "Hips",
+            Some(JointMark {
+                at: None,
+                depth: Some((crate::solve::Depth::Near, crate::session::BitSource::User)),
+                occluded: false,
+            }),
+        );
+        s.apply(e).unwrap();
+        s.save().unwrap();
+        assert!(s.session.file.mark(0, "Hips").unwrap().occluded);
     }
 
     #[test]
