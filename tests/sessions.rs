@@ -532,8 +532,27 @@ fn keypoints_imported_into_a_session_solve_to_the_same_3d() {
         serde_json::from_str(&out_kp).unwrap(),
         serde_json::from_str(&out_s).unwrap(),
     );
-    let pos = |v: &serde_json::Value| v["frames"].as_array().unwrap().len();
-    assert_eq!(pos(&ja), pos(&jb));
+    let (fa, fb) = (
+        ja["frames"].as_array().unwrap(),
+        jb["frames"].as_array().unwrap(),
+    );
+    assert_eq!(fa.len(), fb.len());
+    let mut worst: f64 = 0.0;
+    for (a, b) in fa.iter().zip(fb) {
+        assert_eq!(a["index"], b["index"]);
+        let (ja, jb) = (
+            a["joints"].as_object().unwrap(),
+            b["joints"].as_object().unwrap(),
+        );
+        assert_eq!(ja.len(), jb.len());
+        for (name, p) in ja {
+            for k in 0..3 {
+                let (x, y) = (p[k].as_f64().unwrap(), jb[name][k].as_f64().unwrap());
+                worst = worst.max((x - y).abs());
+            }
+        }
+    }
+    assert!(worst < 1e-9, "positions files differ by {worst}");
 }
 
 #[test]
