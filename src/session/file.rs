@@ -41,6 +41,7 @@ pub fn parse(src: &str) -> Result<SessionFile, InputError> {
             .at(Some(1), Some(1)))
         }
     }
+    check_root_fields(&value, src)?;
     let file: SessionFile = serde_yaml::from_str(src).map_err(|e| InputError::from_yaml(&e))?;
     check_end(src)?;
     validate(&file, src)?;
@@ -86,6 +87,31 @@ fn unclosed_bracket(src: &str, e: InputError) -> InputError {
         depth = depth.max(0);
     }
     e
+}
+
+/// serde cannot deny unknown fields in a root-depth range (its strategy is flattened): check here.
+fn check_root_fields(value: &serde_yaml::Value, src: &str) -> Result<(), InputError> {
+    let Some(ranges) = value.get("root_depth").and_then(|r| r.as_sequence()) else {
+        return Ok(());
+    };
+    const KNOWN: [&str; 6] = ["start", "end", "strategy", "z", "joint", "distance"];
+    let from = line_col(src, "root_depth:").0.unwrap_or(1);
+    for (i, r) in ranges.iter().enumerate() {
+        let Some(m) = r.as_mapping() else { continue };
+        for k in m.keys() {
+            let k = k.as_str().unwrap_or("?");
+            if !KNOWN.contains(&k) {
+                let tail: String = src.lines().skip(from).collect::<Vec<_>>().join("\n");
+                let (l, c) = line_col(&tail, &format!("{k}:"));
+                return Err(InputError::new(format!(
+                    "root_depth[{i}]: unknown field `{k}`, expected one of {}",
+                    KNOWN.join(", ")
+                ))
+                .at(l.map(|l| l + from), c));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A saved file's last non-blank line is the end mark.
@@ -300,6 +326,22 @@ mod tests {
         assert_eq!(e.location.line, Some(2));
         let other = t.replace("celcap-session/1", "celcap-keypoints/1");
         assert!(parse(&other).is_err());
+    }
+
+    #[test]
+    fn unknown_root_depth_fields_are_refused() {
+        let mut f = SessionFile::new("human", FrameSource::default());
+        f.root_depth.push(crate::session::RootRange {
+            start: 0,
+            end: 3,
+            strategy: RootStrategy::Manual { z: 1.0 },
+        });
+        let t = to_yaml(&f).replace("  z: 1.0", "  zz: 1.0");
+        let e = parse(&t).unwrap_err();
+        assert!(e.message.contains("zz"), "{e}");
+        let line = t.lines().position(|l| l.contains("zz:")).unwrap() + 1;
+        assert_eq!(e.location.line, Some(line), "{e}");
+        assert_eq!(e.location.column, Some(3));
     }
 
     #[test]
