@@ -3,6 +3,7 @@
 
 mod export_cmd;
 mod render_cmd;
+mod session_cmd;
 mod skeleton_cmd;
 mod solve_cmd;
 mod synth_cmd;
@@ -36,6 +37,11 @@ pub enum Command {
     Export(export_cmd::ExportArgs),
     /// Draw the solved motion from a new angle (cel look) to PNG frames or an animated GIF.
     Render(render_cmd::RenderArgs),
+    /// Create an empty annotation session over a folder (or glob) of PNG/JPEG frames.
+    New(session_cmd::NewArgs),
+    /// Make an annotation session from 2D joints (celcap-keypoints/1, COCO, OpenPose,
+    /// AnimatedDrawings char_cfg.yaml).
+    Import(session_cmd::ImportArgs),
     /// List, show and check skeleton plugins.
     #[command(subcommand)]
     Skeleton(skeleton_cmd::SkeletonCmd),
@@ -67,6 +73,8 @@ where
         Command::Synth(a) => synth_cmd::run(&a),
         Command::Export(a) => export_cmd::run(&a),
         Command::Render(a) => render_cmd::run(&a),
+        Command::New(a) => session_cmd::run_new(&a),
+        Command::Import(a) => session_cmd::run_import(&a),
     }
 }
 

@@ -12,7 +12,8 @@ use crate::solve::Solved;
 /// Options every solving command shares.
 #[derive(Debug, Args, Clone)]
 pub struct ShotArgs {
-    /// The input: a celcap-keypoints/1 JSON file.
+    /// The input: a celcap-keypoints/1 JSON file, or a celcap-session/1 .yaml session (every
+    /// frame, in-betweens included; the session names its skeleton).
     pub input: PathBuf,
     /// The skeleton: a plugin id (human, cartoon, pikachu, ...) or a .yaml/.bvh file. Required
     /// for keypoints files.
@@ -53,12 +54,22 @@ pub struct SolveArgs {
     /// Print one diagnostic line per frame on stderr.
     #[arg(short, long)]
     pub verbose: bool,
+    /// For a session: write the bits the solve chose (where the user set none) back into the
+    /// session as proposed bits (`near?`/`far?`) and save it.
+    #[arg(long)]
+    pub write_proposed: bool,
 }
 
 pub fn run(a: &SolveArgs) -> Result<()> {
     let shot = a.shot.load()?;
     let solved = shot.solve()?;
     report(&solved, &shot, a.verbose);
+    if shot.session.is_some() {
+        session_report(&solved, &shot);
+    }
+    if a.write_proposed {
+        write_proposed(&solved, &shot)?;
+    }
     let out =
         positions::frames_from_poses(&solved.solution.poses, &shot.indices, &shot.output_times());
     super::write_output(
@@ -111,4 +122,124 @@ pub fn report(solved: &Solved, shot: &Shot, verbose: bool) {
             );
         }
     }
+}
+
+/// Per-frame diagnostics of a session on stderr: how each frame got its joints, clamped bones,
+/// the frame's scale estimates, residuals; then the frames lacking clicks.
+pub fn session_report(solved: &Solved, shot: &Shot) {
+    use crate::session::FrameStatus;
+    let Some(info) = &shot.session else {
+        return;
+    };
+    for w in &info.warnings {
+        eprintln!("celcap: {}: {w}", shot.source.display());
+    }
+    let skeleton = &shot.skeleton;
+    if !skeleton.segments.is_empty() {
+        let segs: Vec<String> = skeleton
+            .segments
+            .iter()
+            .enumerate()
+            .map(|(i, seg)| {
+                let est = solved.estimate.segments.get(i).copied().unwrap_or(1.0);
+                let used = solved.scales.segments.get(i).copied().unwrap_or(1.0);
+                match shot.options.segment_scales.get(i).copied().flatten() {
+                    Some(u) => format!("{} {used:.3} (user {u:.3}, estimate {est:.3})", seg.name),
+                    None => format!("{} {used:.3} (estimate)", seg.name),
+                }
+            })
+            .collect();
+        eprintln!("celcap: segment scales: {}", segs.join(", "));
+    }
+    let diags = crate::session::diagnose::diagnose(skeleton, &shot.frames, solved);
+    let n = skeleton.len();
+    let mut lacking: Vec<usize> = Vec::new();
+    for (f, d) in diags.iter().enumerate() {
+        let status = info.status.get(f).copied().unwrap_or(FrameStatus::Empty);
+        let kind = match status {
+            FrameStatus::Key => "key",
+            FrameStatus::Own => "own",
+            FrameStatus::Inbetween => "in-between",
+            FrameStatus::Empty => "NO CLICKS",
+        };
+        if status == FrameStatus::Empty {
+            lacking.push(f);
+            eprintln!("  frame {f:>5}: {kind}");
+            continue;
+        }
+        let clamped = if d.clamped.is_empty() {
+            "none".to_string()
+        } else {
+            d.clamped
+                .iter()
+                .map(|(j, px)| format!("{} +{px:.1}px", skeleton.name(*j)))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let num = |v: Option<f64>| v.map_or("-".to_string(), |x| format!("{x:.2}"));
+        eprintln!(
+            "  frame {f:>5}: {kind:<10} {}/{n} joints given, {} solved; clamped: {clamped}; scale: triple {} bound {}; residual: reprojection {:.3}px, bone length {:.3}px",
+            d.given,
+            d.solved,
+            num(d.scale_triple),
+            num(d.scale_bound),
+            d.reprojection_px,
+            d.length_px
+        );
+    }
+    if lacking.is_empty() {
+        eprintln!("celcap: every frame has clicks (own or in-between)");
+    } else {
+        eprintln!(
+            "celcap: {} frames lack clicks (before the first key frame, after the last, or nothing clicked): {}",
+            lacking.len(),
+            ranges(&lacking)
+        );
+    }
+}
+
+/// `0-3, 7, 9-12`.
+fn ranges(v: &[usize]) -> String {
+    let mut out: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < v.len() {
+        let mut j = i;
+        while j + 1 < v.len() && v[j + 1] == v[j] + 1 {
+            j += 1;
+        }
+        out.push(if i == j {
+            v[i].to_string()
+        } else {
+            format!("{}-{}", v[i], v[j])
+        });
+        i = j + 1;
+    }
+    out.join(", ")
+}
+
+/// Writes the solve's proposed bits into the session (locked, journaled, saved).
+fn write_proposed(solved: &Solved, shot: &Shot) -> Result<()> {
+    if shot.session.is_none() {
+        return Err(InputError::new(
+            "--write-proposed needs a session (.yaml), not a keypoints file",
+        )
+        .in_file(&shot.source)
+        .into());
+    }
+    let (mut store, _) = crate::session::SessionStore::open(&shot.source)?;
+    if store.session.frame_count != solved.solution.poses.len() {
+        return Err(crate::Error::Other(format!(
+            "{}: the session changed while solving; solve again",
+            shot.source.display()
+        )));
+    }
+    let edit = store.session.edit_proposed_bits(solved);
+    let n = match &edit {
+        crate::session::Edit::Batch { edits } => edits.len(),
+        _ => 1,
+    };
+    store.apply(edit)?;
+    store.save()?;
+    eprintln!("celcap: {}: wrote {n} proposed bits", shot.source.display());
+    Ok(())
 }
