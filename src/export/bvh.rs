@@ -42,21 +42,32 @@ pub fn bvh_names(skeleton: &Skeleton) -> Vec<String> {
     out
 }
 
-/// Appends `x` with 6 decimals (no exponent), fast: the benchmark writes millions of numbers.
+/// Appends `x` with 6 decimals (no exponent).
 pub fn push_fixed(out: &mut String, x: f64) {
+    let mut b = Vec::with_capacity(24);
+    push_fixed_bytes(&mut b, x);
+    out.push_str(std::str::from_utf8(&b).unwrap_or("0"));
+}
+
+/// As [`push_fixed`], into bytes, fast: the benchmark writes millions of numbers.
+pub fn push_fixed_bytes(out: &mut Vec<u8>, x: f64) {
     if !x.is_finite() {
-        out.push_str("0.000000");
+        out.extend_from_slice(b"0.000000");
         return;
     }
-    let scaled = (x * 1e6).round();
+    let scaled = x * 1e6;
     if scaled.abs() >= 9.0e15 {
-        use std::fmt::Write;
-        let _ = write!(out, "{x:.6}");
+        out.extend_from_slice(format!("{x:.6}").as_bytes());
         return;
     }
-    let mut v = scaled as i64;
+    // Round half away from zero without a libm call.
+    let mut v = if scaled < 0.0 {
+        -((-scaled + 0.5) as i64)
+    } else {
+        (scaled + 0.5) as i64
+    };
     if v < 0 {
-        out.push('-');
+        out.push(b'-');
         v = -v;
     }
     let (int, frac) = (v / 1_000_000, v % 1_000_000);
@@ -79,8 +90,7 @@ pub fn push_fixed(out: &mut String, x: f64) {
             break;
         }
     }
-    // Only ASCII digits, '.' were written.
-    out.push_str(std::str::from_utf8(&buf[i..]).unwrap_or("0"));
+    out.extend_from_slice(&buf[i..]);
 }
 
 fn push_vec(out: &mut String, v: DVec3) {
@@ -96,10 +106,30 @@ fn wrap_near(a: f64, reference: f64) -> f64 {
     a - ((a - reference) / tau).round() * tau
 }
 
+/// (z, x, y) with q = Rz(z) * Rx(x) * Ry(y), straight from the rotation matrix's entries:
+/// R21 = sin x, R01 = -sin z cos x, R11 = cos z cos x, R20 = -cos x sin y, R22 = cos x cos y.
+fn zxy_angles(q: DQuat) -> (f64, f64, f64) {
+    let (x, y, z, w) = (q.x, q.y, q.z, q.w);
+    let r21 = 2.0 * (y * z + w * x);
+    let r01 = 2.0 * (x * y - w * z);
+    let r11 = 1.0 - 2.0 * (x * x + z * z);
+    let r20 = 2.0 * (x * z - w * y);
+    let r22 = 1.0 - 2.0 * (x * x + y * y);
+    let ax = r21.clamp(-1.0, 1.0).asin();
+    if r21.abs() < 1.0 - 1e-12 {
+        (f64::atan2(-r01, r11), ax, f64::atan2(-r20, r22))
+    } else {
+        // Gimbal lock (x = +-90 degrees): only z + y or z - y is fixed; put it all in z.
+        let r10 = 2.0 * (x * y + w * z);
+        let r00 = 1.0 - 2.0 * (y * y + z * z);
+        (f64::atan2(r10, r00), ax, 0.0)
+    }
+}
+
 /// Euler angles (z, x, y) in radians of `q` = Rz * Rx * Ry, nearest to `prev`.
 pub fn euler_zxy_near(q: DQuat, prev: [f64; 3]) -> [f64; 3] {
     use std::f64::consts::PI;
-    let (z, x, y) = q.to_euler(EulerRot::ZXY);
+    let (z, x, y) = zxy_angles(q);
     let a = [
         wrap_near(z, prev[0]),
         wrap_near(x, prev[1]),
@@ -150,24 +180,31 @@ pub fn write_bvh_with_progress(
     out.push_str(&format!("Frame Time: {ft:.7}\n"));
     let order = skeleton.depth_first_order();
     let mut prev = vec![[0.0f64; 3]; n];
+    let mut rows = out.into_bytes();
     for f in 0..motion.frames() {
         let rot = motion.rotations(f);
-        push_vec(&mut out, motion.root[f]);
+        let r = motion.root[f];
+        push_fixed_bytes(&mut rows, r.x);
+        rows.push(b' ');
+        push_fixed_bytes(&mut rows, r.y);
+        rows.push(b' ');
+        push_fixed_bytes(&mut rows, r.z);
         for &j in &order {
             let e = euler_zxy_near(rot[j], prev[j]);
             prev[j] = e;
             for a in e {
-                out.push(' ');
-                push_fixed(&mut out, a.to_degrees());
+                rows.push(b' ');
+                push_fixed_bytes(&mut rows, a.to_degrees());
             }
         }
-        out.push('\n');
+        rows.push(b'\n');
         if f % 256 == 255 {
             progress(f + 1);
         }
     }
     progress(motion.frames());
-    out
+    // Only ASCII was appended to valid UTF-8.
+    String::from_utf8(rows).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
 }
 
 fn write_joint(skeleton: &Skeleton, names: &[String], j: usize, depth: usize, out: &mut String) {
@@ -223,6 +260,27 @@ mod tests {
             assert!((back - x).abs() <= 5.1e-7, "{x} -> {s}");
             assert!(!s.contains('e'), "{s}");
         }
+    }
+
+    #[test]
+    fn direct_euler_matches_glam() {
+        let mut k = 0.0f64;
+        for _ in 0..200 {
+            k += 1.0;
+            let (a, b, c) = (
+                (k * 0.37).sin() * 3.0,
+                (k * 0.91).sin() * 1.5,
+                (k * 1.7).cos() * 3.1,
+            );
+            let q = DQuat::from_euler(EulerRot::ZXY, a, b, c);
+            let (z, x, y) = zxy_angles(q);
+            let back = DQuat::from_euler(EulerRot::ZXY, z, x, y);
+            assert!(back.dot(q).abs() > 1.0 - 1e-12, "{a} {b} {c}");
+        }
+        // Gimbal lock.
+        let q = DQuat::from_euler(EulerRot::ZXY, 0.3, std::f64::consts::FRAC_PI_2, 0.2);
+        let (z, x, y) = zxy_angles(q);
+        assert!(DQuat::from_euler(EulerRot::ZXY, z, x, y).dot(q).abs() > 1.0 - 1e-9);
     }
 
     #[test]
