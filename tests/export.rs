@@ -327,6 +327,18 @@ fn hostile_gltf_files_are_errors_not_panics() {
                 .to_vec(),
         ),
     ];
+    // A skin with more joints than a skeleton may have.
+    let many = 5000;
+    let nodes = vec!["{}"; many].join(",");
+    let joints = (0..many)
+        .map(|i| i.to_string())
+        .collect::<Vec<_>>()
+        .join(",");
+    let huge = format!(
+        r#"{{"asset":{{"version":"2.0"}},"nodes":[{nodes}],"skins":[{{"joints":[{joints}]}}]}}"#
+    );
+    let mut cases = cases;
+    cases.push(("huge.gltf", huge.into_bytes()));
     for (name, bytes) in cases {
         let p = dir.path().join(name);
         std::fs::write(&p, &bytes).unwrap();

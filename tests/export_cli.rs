@@ -169,6 +169,18 @@ fn khronos_validator_reports_no_errors() {
         .assert()
         .success();
     validate(&[&again]);
+    // A text glTF (+ .bin) as the skeleton too.
+    let third = dir.path().join("third.gltf");
+    celcap()
+        .current_dir(root())
+        .args(["export", KP, "--skeleton"])
+        .arg(&gltf)
+        .arg("-o")
+        .arg(&third)
+        .arg("--quiet")
+        .assert()
+        .success();
+    validate(&[&third]);
 }
 
 /// Blender 3.4 imports the BVH and the GLB with every joint and every frame (when installed).

@@ -122,13 +122,15 @@ pub fn run(a: &ExportArgs) -> Result<()> {
             } else {
                 24.0
             };
-            let frames = ((motion.times[motion.frames() - 1] - motion.times[0]) * fps) as usize;
+            let frames =
+                ((motion.times[motion.frames() - 1] - motion.times[0]) * fps).min(1e15) as usize;
             let pb = bar(frames, "BVH", a.quiet);
             let text = export::bvh_text(skeleton, &motion, fps, &mut |k| pb.set_position(k as u64))
                 .ok_or_else(|| {
                     InputError::new(format!(
-                        "the shot's times span more than {} frames at {fps} fps",
-                        export::MAX_BVH_FRAMES
+                        "the shot's times span {frames} frames at {fps} fps: more than a BVH of {} joints should hold ({} values)",
+                        skeleton.len(),
+                        export::MAX_BVH_VALUES
                     ))
                     .in_file(&shot.source)
                 })?;

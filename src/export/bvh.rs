@@ -8,7 +8,7 @@
 //! - Euler angles are unwrapped frame to frame (no 360-degree jumps), choosing between the two
 //!   equivalent triples the one nearer the previous frame.
 
-use glam::{DQuat, DVec3, EulerRot};
+use glam::{DQuat, DVec3};
 
 use super::motion::Motion;
 use crate::skeleton::Skeleton;
@@ -169,7 +169,8 @@ pub fn write_bvh_with_progress(
     let mut out = String::with_capacity(4096 + motion.frames() * (n * 33 + 40));
     out.push_str("HIERARCHY\n");
     // Depth-first: (joint, depth, closing?)
-    write_joint(skeleton, &names, 0, 0, &mut out);
+    let span = skeleton.rest_span().max(1e-6);
+    write_joint(skeleton, &names, span, 0, 0, &mut out);
     out.push_str("MOTION\n");
     out.push_str(&format!("Frames: {}\n", motion.frames()));
     let ft = if frame_time.is_finite() && frame_time > 0.0 {
@@ -207,7 +208,14 @@ pub fn write_bvh_with_progress(
     String::from_utf8(rows).unwrap_or_else(|e| String::from_utf8_lossy(e.as_bytes()).into_owned())
 }
 
-fn write_joint(skeleton: &Skeleton, names: &[String], j: usize, depth: usize, out: &mut String) {
+fn write_joint(
+    skeleton: &Skeleton,
+    names: &[String],
+    span: f64,
+    j: usize,
+    depth: usize,
+    out: &mut String,
+) {
     let ind = "\t".repeat(depth);
     let joint = &skeleton.joints[j];
     if joint.parent.is_none() {
@@ -229,11 +237,10 @@ fn write_joint(skeleton: &Skeleton, names: &[String], j: usize, depth: usize, ou
     }
     let kids: Vec<usize> = skeleton.children(j).collect();
     for &c in &kids {
-        write_joint(skeleton, names, c, depth + 1, out);
+        write_joint(skeleton, names, span, c, depth + 1, out);
     }
     if kids.is_empty() {
         let bone = joint.offset;
-        let span = skeleton.rest_span().max(1e-6);
         let tip = if bone.length() > 1e-9 * span {
             bone / 3.0
         } else {
@@ -249,6 +256,7 @@ fn write_joint(skeleton: &Skeleton, names: &[String], j: usize, depth: usize, ou
 #[cfg(test)]
 mod tests {
     use super::*;
+    use glam::EulerRot;
 
     #[test]
     fn fixed_point_formatting() {

@@ -396,6 +396,9 @@ fn bytemuck_flat3(v: &[[f32; 3]]) -> &[f32] {
 /// A .glb file's bytes.
 pub fn to_glb(root: &json::Root, bin: Vec<u8>) -> Result<Vec<u8>, String> {
     let json = json::serialize::to_vec(root).map_err(|e| e.to_string())?;
+    if json.len() as u64 + bin.len() as u64 + 64 > u32::MAX as u64 {
+        return Err("the motion is too long for a GLB file (over 4 GiB): export .gltf".into());
+    }
     let glb = gltf::binary::Glb {
         header: gltf::binary::Header {
             magic: *b"glTF",

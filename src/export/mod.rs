@@ -35,18 +35,19 @@ impl Format {
     }
 }
 
-/// Most frames a BVH export writes (in-betweens included): beyond this the times are wrong.
-pub const MAX_BVH_FRAMES: usize = 10_000_000;
+/// Most joint values (frames x joints, in-betweens included) a BVH export writes, about 1 GB of
+/// text: beyond this the shot's times are wrong.
+pub const MAX_BVH_VALUES: usize = 30_000_000;
 
 /// The BVH text of a motion sampled at `fps` (in-betweens of key frames included). `None` when
-/// the shot's times would need more than [`MAX_BVH_FRAMES`] frames.
+/// the shot's times would need more than [`MAX_BVH_VALUES`] joint values.
 pub fn bvh_text(
     skeleton: &Skeleton,
     motion: &Motion,
     fps: f64,
     progress: &mut dyn FnMut(usize),
 ) -> Option<String> {
-    let sampled = motion.resample(fps, MAX_BVH_FRAMES)?;
+    let sampled = motion.resample(fps, MAX_BVH_VALUES / skeleton.len().max(1))?;
     Some(bvh::write_bvh_with_progress(
         skeleton,
         &sampled,

@@ -14,6 +14,9 @@ use crate::error::InputError;
 use crate::export::mesh::SkinnedMesh;
 use crate::guard::guard;
 
+/// Most joints a glTF skeleton may have.
+pub const MAX_JOINTS: usize = 4096;
+
 /// A glTF document with its buffers loaded.
 pub struct GltfFile {
     doc: gltf::Gltf,
@@ -133,32 +136,41 @@ impl GltfFile {
         parent
     }
 
-    /// World matrices of every node from the node hierarchy (cycles are cut).
+    /// World matrices of every node from the node hierarchy (cycles are cut), each computed
+    /// once.
     fn node_worlds(&self) -> Vec<DMat4> {
         let nodes: Vec<gltf::Node> = self.doc.document.nodes().collect();
         let parent = self.parents();
         let mut world: Vec<Option<DMat4>> = vec![None; nodes.len()];
+        let mut on_path = vec![false; nodes.len()];
         for i in 0..nodes.len() {
-            let mut chain = vec![i];
-            let mut k = i;
-            while let Some(p) = parent[k] {
-                if chain.contains(&p) || chain.len() > nodes.len() {
+            // Walk up to a node already done (or the top), then come back down.
+            let mut chain = Vec::new();
+            let mut k = Some(i);
+            while let Some(c) = k {
+                if world[c].is_some() || on_path[c] {
                     break;
                 }
-                chain.push(p);
-                k = p;
+                on_path[c] = true;
+                chain.push(c);
+                k = parent[c];
             }
-            let mut m = DMat4::IDENTITY;
+            let mut m = k.and_then(|c| world[c]).unwrap_or(DMat4::IDENTITY);
             for &c in chain.iter().rev() {
                 let local = Mat4::from_cols_array_2d(&nodes[c].transform().matrix()).as_dmat4();
                 m *= local;
-                world[c].get_or_insert(m);
+                world[c] = Some(m);
             }
         }
         world
             .into_iter()
             .map(|m| m.unwrap_or(DMat4::IDENTITY))
             .collect()
+    }
+
+    /// For every node, its index in `joints` when it is one.
+    fn joint_of_node(&self, joints: &[usize]) -> std::collections::HashMap<usize, usize> {
+        joints.iter().enumerate().map(|(k, &n)| (n, k)).collect()
     }
 
     /// The first skin's joints (node indices) and each one's rest world position.
@@ -172,6 +184,12 @@ impl GltfFile {
         let joints: Vec<usize> = skin.joints().map(|j| j.index()).collect();
         if joints.is_empty() {
             return Err(InputError::new("the glTF skin has no joints"));
+        }
+        if joints.len() > MAX_JOINTS {
+            return Err(InputError::new(format!(
+                "the glTF skin has {} joints (at most {MAX_JOINTS} are read)",
+                joints.len()
+            )));
         }
         let buffers = &self.buffers;
         let skin2 = skin.clone();
@@ -214,6 +232,7 @@ impl GltfFile {
         let nodes: Vec<gltf::Node> = self.doc.document.nodes().collect();
         let parent = self.parents();
         let names = self.joint_names(&joints, &nodes);
+        let index = self.joint_of_node(&joints);
         let mut tree = Vec::with_capacity(joints.len());
         for (k, &node) in joints.iter().enumerate() {
             let mut p = parent[node];
@@ -222,7 +241,7 @@ impl GltfFile {
                 match p {
                     None => break None,
                     Some(q) => {
-                        if let Some(kk) = joints.iter().position(|&j| j == q) {
+                        if let Some(&kk) = index.get(&q) {
                             break Some(kk);
                         }
                         steps += 1;
@@ -250,6 +269,7 @@ impl GltfFile {
 
     fn joint_names(&self, joints: &[usize], nodes: &[gltf::Node]) -> Vec<String> {
         let mut names: Vec<String> = Vec::new();
+        let mut seen = std::collections::HashSet::new();
         for (k, &j) in joints.iter().enumerate() {
             let base = nodes[j]
                 .name()
@@ -259,10 +279,11 @@ impl GltfFile {
                 .unwrap_or_else(|| format!("joint{k}"));
             let mut name = base.clone();
             let mut i = 2;
-            while names.contains(&name) {
+            while seen.contains(&name) {
                 name = format!("{base}_{i}");
                 i += 1;
             }
+            seen.insert(name.clone());
             names.push(name);
         }
         names
@@ -281,6 +302,7 @@ impl GltfFile {
         let nodes: Vec<gltf::Node> = self.doc.document.nodes().collect();
         let names = self.joint_names(&joints, &nodes);
         let parent = self.parents();
+        let index = self.joint_of_node(&joints);
         // Skin joint k -> skeleton joint, by name, else the nearest named ancestor, else root.
         let map: Vec<u16> = (0..joints.len())
             .map(|k| {
@@ -290,7 +312,7 @@ impl GltfFile {
                 let mut p = parent[joints[k]];
                 let mut steps = 0;
                 while let Some(q) = p {
-                    if let Some(kk) = joints.iter().position(|&j| j == q) {
+                    if let Some(&kk) = index.get(&q) {
                         if let Some(i) = skeleton.index_of(&names[kk]) {
                             return i as u16;
                         }
