@@ -178,6 +178,7 @@ pub fn run(a: &ExportArgs) -> Result<()> {
                 super::write_atomic(&a.output, text.as_bytes())
             }
         }
-        Format::Positions => unreachable!("handled above"),
+        // Written above, before the rotations.
+        Format::Positions => Ok(()),
     }
 }

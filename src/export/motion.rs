@@ -310,6 +310,38 @@ mod tests {
     }
 
     #[test]
+    fn unsolved_joints_keep_their_previous_rotation() {
+        let s = Skeleton::from_tree(
+            "chain",
+            &[
+                ("a".into(), None, DVec3::ZERO),
+                ("b".into(), Some("a".into()), DVec3::Y),
+                ("c".into(), Some("b".into()), DVec3::Y),
+            ],
+        )
+        .unwrap();
+        let pose = |c: Option<DVec3>, root: Option<DVec3>| FramePose {
+            joints: vec![root, root.map(|r| r + DVec3::Y), c],
+            clamped: Vec::new(),
+        };
+        let poses = [
+            pose(Some(DVec3::new(1.0, 1.0, 0.0)), Some(DVec3::ZERO)),
+            pose(None, Some(DVec3::X)),
+            pose(None, None),
+        ];
+        let m = Motion::from_poses(&s, &poses, &[0.0, 1.0, 2.0]);
+        assert_eq!(m.frames(), 3);
+        // Frame 1: c not clicked, b keeps its bend; frame 2: no root, the root stays put.
+        assert!(m.rotations(1)[1].dot(m.rotations(0)[1]) > 1.0 - 1e-12);
+        assert_eq!(m.root[2], DVec3::X);
+        let p = m.world_positions(&s, 0);
+        assert!((p[2] - DVec3::new(1.0, 1.0, 0.0)).length() < 1e-12);
+        // Times that do not increase are dropped.
+        let m = Motion::from_poses(&s, &poses, &[0.0, 0.0, 2.0]);
+        assert_eq!(m.frames(), 2);
+    }
+
+    #[test]
     fn swing_is_minimal_and_reproduces_the_bone() {
         let w = DQuat::from_rotation_y(0.4);
         let rest = DVec3::Y;
