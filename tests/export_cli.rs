@@ -226,3 +226,83 @@ fn blender_imports_bvh_and_glb() {
         );
     }
 }
+
+/// A YAML plugin that names its character's OBJ (`mesh:`, relative to the plugin file): the GLB
+/// drives that mesh, bound to the plugin's bones.
+#[test]
+fn a_plugins_own_obj_mesh_is_driven() {
+    use celcap::formats::keypoints::KeypointsFile;
+    use celcap::solve::OrbitCamera;
+    use celcap::synth::{observe, Rng, View};
+    let dir = tempfile::tempdir().unwrap();
+    let yaml = std::fs::read_to_string(root().join("skeleton_plugins/human.yaml")).unwrap();
+    let yaml = yaml.replace("id: human", "id: my-human") + "\nmesh: body.obj\n";
+    let plugin = dir.path().join("my-human.yaml");
+    std::fs::write(&plugin, yaml).unwrap();
+    let skel = celcap::skeleton::load_skeleton(plugin.to_str().unwrap()).unwrap();
+    assert_eq!(skel.mesh.as_deref(), Some("body.obj"));
+    // A small box at every joint of the rest pose: the character's "mesh".
+    let rest = skel.rest_positions();
+    let mut obj = String::new();
+    for (k, p) in rest.iter().enumerate() {
+        for c in 0..8 {
+            let d = |bit: usize| if c & bit != 0 { 0.02 } else { -0.02 };
+            obj.push_str(&format!("v {} {} {}\n", p.x + d(1), p.y + d(2), p.z + d(4)));
+        }
+        let b = 8 * k + 1;
+        for f in [
+            [0, 1, 3, 2],
+            [4, 6, 7, 5],
+            [0, 4, 5, 1],
+            [2, 3, 7, 6],
+            [0, 2, 6, 4],
+            [1, 5, 7, 3],
+        ] {
+            obj.push_str(&format!(
+                "f {} {} {} {}\n",
+                b + f[0],
+                b + f[1],
+                b + f[2],
+                b + f[3]
+            ));
+        }
+    }
+    std::fs::write(dir.path().join("body.obj"), obj).unwrap();
+    // Clicks of the rest pose, seen from the front, two frames.
+    let view = View {
+        camera: OrbitCamera::new(0.0, 0.0),
+        pixels_per_unit: 300.0,
+        center: glam::DVec2::new(960.0, 540.0),
+    };
+    let mut rng = Rng::new(1);
+    let frames: Vec<_> = (0..2)
+        .map(|_| observe(&skel, &rest, &view, 0.0, &mut rng))
+        .collect();
+    let kp = KeypointsFile::from_observations(&skel, &frames, Some(24.0), Some(300.0));
+    let input = dir.path().join("kp.json");
+    std::fs::write(&input, kp.to_json()).unwrap();
+    let out = dir.path().join("m.glb");
+    celcap()
+        .args(["export"])
+        .arg(&input)
+        .arg("--skeleton")
+        .arg(&plugin)
+        .arg("-o")
+        .arg(&out)
+        .assert()
+        .success();
+    let glb = std::fs::read(&out).unwrap();
+    let g = gltf::Gltf::from_slice(&glb).unwrap();
+    let prim = g
+        .document
+        .meshes()
+        .next()
+        .unwrap()
+        .primitives()
+        .next()
+        .unwrap();
+    let blob = g.blob.clone().unwrap();
+    let r = prim.reader(|_| Some(&blob[..]));
+    assert_eq!(r.read_positions().unwrap().count(), 8 * skel.len());
+    validate(&[&out]);
+}

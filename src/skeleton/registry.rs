@@ -139,7 +139,7 @@ pub fn find_plugin(spec: &str) -> Result<Box<dyn SkeletonPlugin>, Error> {
     }
     let ids: Vec<String> = all.iter().map(|p| p.id().to_string()).collect();
     Err(InputError::new(format!(
-        "unknown skeleton '{spec}' (known: {}; or give a .yaml or .bvh file)",
+        "unknown skeleton '{spec}' (known: {}; or give a .yaml, .bvh, .gltf or .glb file)",
         ids.join(", ")
     ))
     .into())
