@@ -14,8 +14,8 @@ use crate::solve::Solved;
 pub struct ShotArgs {
     /// The input: a celcap-keypoints/1 JSON file.
     pub input: PathBuf,
-    /// The skeleton: a plugin id (human, cartoon, pikachu, ...) or a .yaml/.bvh/.gltf/.glb file. Required
-    /// for keypoints files.
+    /// The skeleton: a plugin id (human, cartoon, pikachu, ...) or a .yaml/.bvh/.gltf/.glb
+    /// file. Required for keypoints files.
     #[arg(short, long)]
     pub skeleton: Option<String>,
     /// Pixels per skeleton unit (overrides the file's value and the estimate).
