@@ -100,7 +100,15 @@ pub fn run(a: &ExportArgs) -> Result<()> {
         }
     }
     let shot = a.shot.load()?;
-    let solved = shot.solve()?;
+    let spinner = if a.quiet || shot.frames.len() < PROGRESS_FROM {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new_spinner().with_message(format!("solving {} frames", shot.frames.len()))
+    };
+    spinner.enable_steady_tick(std::time::Duration::from_millis(100));
+    let solved = shot.solve();
+    spinner.finish_and_clear();
+    let solved = solved?;
     super::solve_cmd::report(&solved, &shot, false);
     let skeleton = &shot.skeleton;
     let poses = &solved.solution.poses;
@@ -122,8 +130,9 @@ pub fn run(a: &ExportArgs) -> Result<()> {
             } else {
                 24.0
             };
-            let frames =
-                ((motion.times[motion.frames() - 1] - motion.times[0]) * fps).min(1e15) as usize;
+            let frames = ((motion.times[motion.frames() - 1] - motion.times[0]) * fps).min(1e15)
+                as usize
+                + 1;
             let pb = bar(frames, "BVH", a.quiet);
             let text = export::bvh_text(skeleton, &motion, fps, &mut |k| pb.set_position(k as u64))
                 .ok_or_else(|| {
