@@ -147,6 +147,14 @@ pub fn run(a: &ExportArgs) -> Result<()> {
             super::write_atomic(&a.output, text.as_bytes())
         }
         Format::Gltf | Format::Glb => {
+            if skeleton.len() > u16::MAX as usize {
+                return Err(InputError::new(format!(
+                    "the skeleton has {} joints: a glTF skin holds at most {}",
+                    skeleton.len(),
+                    u16::MAX
+                ))
+                .into());
+            }
             let mesh = mesh::for_skeleton(skeleton, mesh_path(a, skeleton).as_deref())?;
             let pb = bar(
                 if motion.frames() >= PROGRESS_FROM {
