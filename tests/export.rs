@@ -370,3 +370,69 @@ fn fixed_point_bvh_numbers_read_back() {
     assert!((p[0] - motion.root[0]).length() < 1e-3, "{:?}", p[0]);
     assert!(text.contains("-1234.567890 0.000000 0.500000"));
 }
+
+/// The capture's own local rotation of every joint in a frame, from its channels.
+fn source_rotations(d: &bvh::BvhData, f: usize) -> Vec<DQuat> {
+    use celcap::skeleton::bvh::Channel;
+    (0..d.skeleton.len())
+        .map(|j| {
+            let mut q = DQuat::IDENTITY;
+            for &(c, k) in &d.channels[j] {
+                let v = d.frames[f][k].to_radians();
+                q *= match c {
+                    Channel::RotX => DQuat::from_rotation_x(v),
+                    Channel::RotY => DQuat::from_rotation_y(v),
+                    Channel::RotZ => DQuat::from_rotation_z(v),
+                    _ => DQuat::IDENTITY,
+                };
+            }
+            q
+        })
+        .collect()
+}
+
+/// Twist kept minimal and continuous: a joint with one child bone turns by a pure swing (no twist
+/// about its rest bone); from one frame to the next no joint turns much more than the capture's
+/// joint and its ancestors do together (our parent frames differ from the capture's by their
+/// twist, so not exactly), and quaternions keep their hemisphere.
+#[test]
+fn rotations_are_continuous_from_frame_to_frame() {
+    for file in ["jumping_jacks.bvh", "dab.bvh", "zombie.bvh"] {
+        let src = std::fs::read_to_string(data(file)).unwrap();
+        let d = bvh::parse(&src, file).unwrap();
+        let (skel, worlds, times, _) = mocap(file, 1);
+        let poses = solve(&skel, &worlds, &times, 0.0);
+        let motion = Motion::from_poses(&skel, &poses, &times);
+        let mut prev_src = source_rotations(&d, 0);
+        for f in 1..motion.frames() {
+            let cur_src = source_rotations(&d, f);
+            let (a, b) = (motion.rotations(f - 1), motion.rotations(f));
+            for j in 0..skel.len() {
+                assert!(a[j].dot(b[j]) >= 0.0, "{file}: sign flip at frame {f}");
+                let ours = a[j].angle_between(b[j]).to_degrees();
+                let mut theirs = 0.0f64;
+                let mut k = Some(j);
+                while let Some(i) = k {
+                    theirs += prev_src[i].angle_between(cur_src[i]).to_degrees();
+                    k = skel.parent(i);
+                }
+                let kids: Vec<usize> = skel.children(j).collect();
+                if kids.len() == 1 && skel.joints[kids[0]].offset.length() > 1e-9 {
+                    let (axis, angle) = b[j].to_axis_angle();
+                    let rest = skel.joints[kids[0]].offset.normalize();
+                    assert!(
+                        angle < 1e-9 || axis.dot(rest).abs() < 1e-6,
+                        "{file} frame {f} {}: twists",
+                        skel.name(j)
+                    );
+                }
+                assert!(
+                    ours <= 1.5 * theirs + 2.0,
+                    "{file} frame {f} {}: turns {ours:.1} deg, the capture {theirs:.1}",
+                    skel.name(j)
+                );
+            }
+            prev_src = cur_src;
+        }
+    }
+}
