@@ -100,7 +100,15 @@ pub fn run(a: &ExportArgs) -> Result<()> {
         }
     }
     let shot = a.shot.load()?;
-    let solved = shot.solve()?;
+    let spinner = if a.quiet || shot.frames.len() < PROGRESS_FROM {
+        ProgressBar::hidden()
+    } else {
+        ProgressBar::new_spinner().with_message(format!("solving {} frames", shot.frames.len()))
+    };
+    spinner.enable_steady_tick(std::time::Duration::from_millis(100));
+    let solved = shot.solve();
+    spinner.finish_and_clear();
+    let solved = solved?;
     super::solve_cmd::report(&solved, &shot, false);
     let skeleton = &shot.skeleton;
     let poses = &solved.solution.poses;
@@ -122,13 +130,16 @@ pub fn run(a: &ExportArgs) -> Result<()> {
             } else {
                 24.0
             };
-            let frames = ((motion.times[motion.frames() - 1] - motion.times[0]) * fps) as usize;
+            let frames = ((motion.times[motion.frames() - 1] - motion.times[0]) * fps).min(1e15)
+                as usize
+                + 1;
             let pb = bar(frames, "BVH", a.quiet);
             let text = export::bvh_text(skeleton, &motion, fps, &mut |k| pb.set_position(k as u64))
                 .ok_or_else(|| {
                     InputError::new(format!(
-                        "the shot's times span more than {} frames at {fps} fps",
-                        export::MAX_BVH_FRAMES
+                        "the shot's times span {frames} frames at {fps} fps: more than a BVH of {} joints should hold ({} values)",
+                        skeleton.len(),
+                        export::MAX_BVH_VALUES
                     ))
                     .in_file(&shot.source)
                 })?;
@@ -136,6 +147,14 @@ pub fn run(a: &ExportArgs) -> Result<()> {
             super::write_atomic(&a.output, text.as_bytes())
         }
         Format::Gltf | Format::Glb => {
+            if skeleton.len() > u16::MAX as usize {
+                return Err(InputError::new(format!(
+                    "the skeleton has {} joints: a glTF skin holds at most {}",
+                    skeleton.len(),
+                    u16::MAX
+                ))
+                .into());
+            }
             let mesh = mesh::for_skeleton(skeleton, mesh_path(a, skeleton).as_deref())?;
             let pb = bar(
                 if motion.frames() >= PROGRESS_FROM {
@@ -176,6 +195,7 @@ pub fn run(a: &ExportArgs) -> Result<()> {
                 super::write_atomic(&a.output, text.as_bytes())
             }
         }
-        Format::Positions => unreachable!("handled above"),
+        // Written above, before the rotations.
+        Format::Positions => Ok(()),
     }
 }

@@ -15,8 +15,8 @@ pub struct ShotArgs {
     /// The input: a celcap-keypoints/1 JSON file, or a celcap-session/1 .yaml session (every
     /// frame, in-betweens included; the session names its skeleton).
     pub input: PathBuf,
-    /// The skeleton: a plugin id (human, cartoon, pikachu, ...) or a .yaml/.bvh file. Required
-    /// for keypoints files.
+    /// The skeleton: a plugin id (human, cartoon, pikachu, ...) or a .yaml/.bvh/.gltf/.glb
+    /// file. Required for keypoints files.
     #[arg(short, long)]
     pub skeleton: Option<String>,
     /// Pixels per skeleton unit (overrides the file's value and the estimate).
