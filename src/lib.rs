@@ -4,6 +4,7 @@
 //! the bottom; [`formats`] reads and writes files; the command line sits on top.
 
 pub mod cli;
+pub mod demo;
 pub mod error;
 pub mod export;
 pub mod formats;

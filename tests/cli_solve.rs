@@ -152,3 +152,14 @@ fn root_depth_strategies_run() {
             .success();
     }
 }
+
+#[cfg(unix)]
+#[test]
+fn writing_to_dev_null_leaves_it_a_device() {
+    use std::os::unix::fs::FileTypeExt;
+    celcap()
+        .args(["solve", "sessions/example-keypoints.json", "--skeleton", "tests/data/jumping_jacks.bvh", "-o", "/dev/null"])
+        .assert()
+        .success();
+    assert!(std::fs::metadata("/dev/null").unwrap().file_type().is_char_device());
+}

@@ -129,34 +129,24 @@ pub fn parse_root_depth(
 }
 
 /// Writes a file atomically: a temporary file beside it, flushed and synced, then renamed over.
-/// What was there stays intact if anything fails.
+/// What was there stays intact if anything fails. A target that is not a regular file (a
+/// terminal, `/dev/null`, a pipe) is written into, never replaced.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     use std::io::Write;
-    let dir = path
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    let name = path
-        .file_name()
-        .ok_or_else(|| InputError::new(format!("{}: not a file name", path.display())))?;
-    let mut tmp = PathBuf::from(dir);
-    tmp.push(format!(
-        ".{}.tmp{}",
-        name.to_string_lossy(),
-        std::process::id()
-    ));
-    let result = (|| -> std::io::Result<()> {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)?;
-        Ok(())
-    })();
-    if let Err(e) = result {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(Error::io(path, e));
+    // Not a regular file (a terminal, /dev/null, a pipe): write into it; never rename over it.
+    if let Ok(meta) = std::fs::metadata(path) {
+        if meta.is_dir() {
+            return Err(InputError::new("is a folder, not a file").in_file(path).into());
+        }
+        if !meta.is_file() {
+            return std::fs::OpenOptions::new()
+                .write(true)
+                .open(path)
+                .and_then(|mut f| f.write_all(bytes))
+                .map_err(|e| Error::io(path, e));
+        }
     }
-    Ok(())
+    crate::session::store::write_atomic(path, bytes, false)
 }
 
 /// Writes to a file, or to stdout for `-`/none.

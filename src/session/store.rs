@@ -202,7 +202,7 @@ fn sync_dir(dir: &Path) {
 }
 
 /// Writes a file atomically: temporary file beside it, fsync, rename, fsync of the folder.
-fn write_atomic(path: &Path, bytes: &[u8], no_overwrite: bool) -> Result<()> {
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8], no_overwrite: bool) -> Result<()> {
     let dir = base_dir(path);
     let name = path
         .file_name()
