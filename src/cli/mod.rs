@@ -1,6 +1,7 @@
 //! The command line (clap). Each subcommand lives in its own module; this one parses and
 //! dispatches. Exit codes: 0 success, 2 bad input or usage, 1 anything else.
 
+mod bench_accuracy_cmd;
 mod skeleton_cmd;
 mod solve_cmd;
 mod synth_cmd;
@@ -33,6 +34,9 @@ pub enum Command {
     /// List, show and check skeleton plugins.
     #[command(subcommand)]
     Skeleton(skeleton_cmd::SkeletonCmd),
+    /// Accuracy benchmark of the default solve on real motions (see docs/accuracy.md).
+    #[command(hide = true)]
+    BenchAccuracy(bench_accuracy_cmd::BenchAccuracyArgs),
 }
 
 /// Parses the arguments and runs the command.
@@ -59,6 +63,7 @@ where
         Command::Solve(a) => solve_cmd::run(&a),
         Command::Skeleton(c) => skeleton_cmd::run(&c),
         Command::Synth(a) => synth_cmd::run(&a),
+        Command::BenchAccuracy(a) => bench_accuracy_cmd::run(&a),
     }
 }
 

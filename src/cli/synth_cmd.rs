@@ -57,7 +57,10 @@ pub struct SynthArgs {
 }
 
 pub fn run(a: &SynthArgs) -> Result<()> {
-    if a.every == 0 || !(a.span_px.is_finite() && a.span_px > 0.0) || !(a.noise.is_finite() && a.noise >= 0.0) {
+    if a.every == 0
+        || !(a.span_px.is_finite() && a.span_px > 0.0)
+        || !(a.noise.is_finite() && a.noise >= 0.0)
+    {
         return Err(InputError::new(
             "--every must be at least 1, --span-px positive, --noise not negative",
         )

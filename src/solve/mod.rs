@@ -13,10 +13,14 @@
 
 pub mod camera;
 pub mod frame;
+pub mod infer;
 pub mod pipeline;
+pub mod robust;
 pub mod root;
 pub mod scale;
 pub mod shot;
+pub mod smooth;
+pub mod temporal;
 
 pub use camera::OrbitCamera;
 pub use frame::{solve_frame, Clamp, FramePose};
@@ -24,6 +28,7 @@ pub use pipeline::{solve_observations, SolveOptions, Solved};
 pub use root::{RootDepth, RootPlan};
 pub use scale::{scale_bound, scale_candidates_from_triple, ScaleEstimate};
 pub use shot::{solve_shot, ShotInput, ShotSolution};
+pub use temporal::{shot_noise, solve_shot_temporal, TemporalParams};
 
 use glam::DVec2;
 use serde::{Deserialize, Serialize};

@@ -1,0 +1,310 @@
+//! `celcap bench-accuracy` (hidden): the accuracy benchmark of the default whole-shot solve.
+//!
+//! Real BVH motions resampled to an animation frame rate, seen by orthographic cameras at several
+//! yaw angles with a fixed figure span on screen, clicked with Gaussian noise, with near/far bits
+//! on every frame, on the first frame only or on none, and the scale given or left to the solver.
+//! Prints, per setting, the mean root-relative joint error (mm for a figure scaled to a 1.7 m
+//! span), its 95th percentile, the rate of wrong near/far bits and the worst scale error.
+
+use std::path::PathBuf;
+
+use clap::Args;
+use glam::{DVec2, DVec3};
+
+use crate::error::{InputError, Result};
+use crate::formats::read_text;
+use crate::skeleton::bvh::{self, BvhData, Channel};
+use crate::solve::{solve_observations, Depth, FrameObs, OrbitCamera, SolveOptions};
+use crate::synth::{observe, to_view, Rng, View};
+
+#[derive(Debug, Args)]
+pub struct BenchAccuracyArgs {
+    /// BVH files (default: the motions in tests/data).
+    pub bvh: Vec<PathBuf>,
+    /// Frame rate to resample the motions to.
+    #[arg(long, default_value_t = 24.0)]
+    pub fps: f64,
+    /// View yaws in degrees, comma separated.
+    #[arg(long, value_delimiter = ',', default_values_t = [0.0, 45.0, 90.0, 135.0], allow_hyphen_values = true)]
+    pub yaw: Vec<f64>,
+    /// View pitch in degrees (positive looks down).
+    #[arg(long, default_value_t = 10.0, allow_hyphen_values = true)]
+    pub pitch: f64,
+    /// Click noise levels in pixels (standard deviation), comma separated.
+    #[arg(long, value_delimiter = ',', default_values_t = [0.0, 1.0, 2.0])]
+    pub noise: Vec<f64>,
+    /// Which bits to give: all, first, none (comma separated).
+    #[arg(long, value_delimiter = ',', default_values_t = ["all".to_string(), "first".to_string(), "none".to_string()])]
+    pub bits: Vec<String>,
+    /// Scale: given, estimated (comma separated).
+    #[arg(long, value_delimiter = ',', default_values_t = ["given".to_string(), "estimated".to_string()])]
+    pub scale: Vec<String>,
+    /// The figure's rest span on screen, pixels.
+    #[arg(long, default_value_t = 500.0)]
+    pub span_px: f64,
+    /// Smoothing strength (assumed click noise, px); default: the solver's own choice.
+    #[arg(long)]
+    pub smoothing: Option<f64>,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Print one line per motion and view too.
+    #[arg(short, long)]
+    pub verbose: bool,
+}
+
+/// A motion resampled to `fps`: channel values interpolated linearly (angles the short way).
+pub fn resample(data: &BvhData, fps: f64) -> Vec<Vec<DVec3>> {
+    let n = data.frame_count();
+    if n == 0 {
+        return Vec::new();
+    }
+    let duration = (n - 1) as f64 * data.frame_time;
+    let count = (duration * fps).floor() as usize + 1;
+    let mut tmp = data.clone();
+    let mut out = Vec::with_capacity(count);
+    for k in 0..count {
+        let t = k as f64 / fps / data.frame_time;
+        let i = (t.floor() as usize).min(n - 1);
+        let i1 = (i + 1).min(n - 1);
+        let a = t - i as f64;
+        let (r0, r1) = (&data.frames[i], &data.frames[i1]);
+        let mut row = r0.clone();
+        for chans in &data.channels {
+            for &(c, idx) in chans {
+                let (v0, v1) = (r0[idx], r1[idx]);
+                let dv = match c {
+                    Channel::RotX | Channel::RotY | Channel::RotZ => {
+                        (v1 - v0 + 540.0).rem_euclid(360.0) - 180.0
+                    }
+                    _ => v1 - v0,
+                };
+                row[idx] = v0 + a * dv;
+            }
+        }
+        tmp.frames = vec![row];
+        out.push(tmp.world_positions(0));
+    }
+    out
+}
+
+/// Errors of one run.
+#[derive(Debug, Default, Clone)]
+pub struct RunErrors {
+    /// Root-relative joint errors, mm on a 1.7 m figure.
+    pub errors_mm: Vec<f64>,
+    /// The same in the picture plane only.
+    pub xy_mm: Vec<f64>,
+    pub wrong_bits: usize,
+    pub bits: usize,
+    /// Relative scale error (estimated / true - 1).
+    pub scale_error: f64,
+    /// The smoothing strength the solver used.
+    pub smoothing: f64,
+}
+
+/// Which bits a run gives.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BitsGiven {
+    All,
+    First,
+    None,
+}
+
+/// One motion, one view, one setting.
+#[allow(clippy::too_many_arguments)]
+pub fn run_one(
+    data: &BvhData,
+    worlds: &[Vec<DVec3>],
+    fps: f64,
+    yaw: f64,
+    pitch: f64,
+    span_px: f64,
+    noise: f64,
+    bits: BitsGiven,
+    scale_given: bool,
+    smoothing: Option<f64>,
+    seed: u64,
+) -> RunErrors {
+    let skel = &data.skeleton;
+    let span = skel.rest_span();
+    let ppu = span_px / span;
+    let view = View {
+        camera: OrbitCamera::new(yaw, pitch),
+        pixels_per_unit: ppu,
+        center: DVec2::new(960.0, 540.0),
+    };
+    let mut rng = Rng::new(seed);
+    let mut obs: Vec<FrameObs> = worlds
+        .iter()
+        .map(|w| observe(skel, w, &view, noise, &mut rng))
+        .collect();
+    let truth_bits: Vec<Vec<Option<Depth>>> = obs.iter().map(|o| o.depth.clone()).collect();
+    for (f, o) in obs.iter_mut().enumerate() {
+        let keep = match bits {
+            BitsGiven::All => true,
+            BitsGiven::First => f == 0,
+            BitsGiven::None => false,
+        };
+        if !keep {
+            o.depth = vec![None; skel.len()];
+        }
+    }
+    let times: Vec<f64> = (0..obs.len()).map(|i| i as f64 / fps).collect();
+    let options = SolveOptions {
+        pixels_per_unit: scale_given.then_some(ppu),
+        smoothing,
+        ..Default::default()
+    };
+    let mut out = RunErrors::default();
+    let Some(solved) = solve_observations(skel, &obs, &times, &options) else {
+        return out;
+    };
+    out.scale_error = solved.scales.pixels_per_unit / ppu - 1.0;
+    out.smoothing = solved.smoothing;
+    for (f, (w, pose)) in worlds.iter().zip(&solved.solution.poses).enumerate() {
+        let truth: Vec<DVec3> = w.iter().map(|&p| to_view(&view, p)).collect();
+        let Some(root) = pose.joints[0] else { continue };
+        for (j, p) in pose.joints.iter().enumerate().skip(1) {
+            let Some(p) = p else { continue };
+            let e = ((*p - root) - (truth[j] - truth[0])).length();
+            out.errors_mm.push(e / span * 1700.0);
+            let exy = ((*p - root) - (truth[j] - truth[0])).truncate().length();
+            out.xy_mm.push(exy / span * 1700.0);
+            if let (Some(t), Some(b)) = (truth_bits[f][j], solved.solution.bits[f].get(j)) {
+                out.bits += 1;
+                if t != *b {
+                    out.wrong_bits += 1;
+                }
+            }
+        }
+    }
+    out
+}
+
+fn percentile(v: &mut [f64], q: f64) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let k = ((v.len() - 1) as f64 * q).round() as usize;
+    v[k]
+}
+
+fn mean(v: &[f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len().max(1) as f64
+}
+
+pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
+    if !(a.fps.is_finite() && a.fps > 0.0) {
+        return Err(InputError::new("--fps must be positive").into());
+    }
+    let files: Vec<PathBuf> = if a.bvh.is_empty() {
+        ["dab.bvh", "jumping_jacks.bvh", "zombie.bvh"]
+            .iter()
+            .map(|f| PathBuf::from("tests/data").join(f))
+            .collect()
+    } else {
+        a.bvh.clone()
+    };
+    let mut motions = Vec::new();
+    for path in &files {
+        let src = read_text(path)?;
+        let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("bvh");
+        let data = bvh::parse(&src, stem).map_err(|e| e.in_file(path))?;
+        let worlds = resample(&data, a.fps);
+        motions.push((stem.to_string(), data, worlds));
+    }
+    let parse_bits = |s: &str| -> Result<BitsGiven> {
+        match s {
+            "all" => Ok(BitsGiven::All),
+            "first" => Ok(BitsGiven::First),
+            "none" => Ok(BitsGiven::None),
+            o => Err(InputError::new(format!("--bits: unknown '{o}' (all, first, none)")).into()),
+        }
+    };
+    println!(
+        "celcap accuracy: {} motions at {} fps, yaws {:?}, pitch {}, span {} px, smoothing {}",
+        motions.len(),
+        a.fps,
+        a.yaw,
+        a.pitch,
+        a.span_px,
+        a.smoothing.map_or("auto".into(), |s| format!("{s}"))
+    );
+    println!(
+        "{:>6} {:>6} {:>10} {:>10} {:>10} {:>10} {:>12}",
+        "noise", "bits", "scale", "mean mm", "P95 mm", "wrong bits", "scale err"
+    );
+    for scale in &a.scale {
+        let given = match scale.as_str() {
+            "given" => true,
+            "estimated" => false,
+            o => {
+                return Err(
+                    InputError::new(format!("--scale: unknown '{o}' (given, estimated)")).into(),
+                )
+            }
+        };
+        for &noise in &a.noise {
+            for b in &a.bits {
+                let bits = parse_bits(b)?;
+                let mut all = Vec::new();
+                let mut xy = Vec::new();
+                let (mut wrong, mut total) = (0, 0);
+                let mut worst_scale: f64 = 0.0;
+                for (name, data, worlds) in &motions {
+                    for (vi, &yaw) in a.yaw.iter().enumerate() {
+                        let r = run_one(
+                            data,
+                            worlds,
+                            a.fps,
+                            yaw,
+                            a.pitch,
+                            a.span_px,
+                            noise,
+                            bits,
+                            given,
+                            a.smoothing,
+                            a.seed.wrapping_add(vi as u64 * 7919),
+                        );
+                        if a.verbose {
+                            let mut e = r.errors_mm.clone();
+                            println!(
+                                "  {name:>14} yaw {yaw:>5}: noise {noise} bits {b} scale {scale}: mean {:.2} mm, P95 {:.2} mm, wrong bits {:.2} %, scale {:+.3} %, smoothing {:.3} px",
+                                mean(&e),
+                                percentile(&mut e, 0.95),
+                                100.0 * r.wrong_bits as f64 / r.bits.max(1) as f64,
+                                100.0 * r.scale_error,
+                                r.smoothing
+                            );
+                        }
+                        all.extend(r.errors_mm);
+                        xy.extend(r.xy_mm);
+                        wrong += r.wrong_bits;
+                        total += r.bits;
+                        if r.scale_error.abs() > worst_scale.abs() {
+                            worst_scale = r.scale_error;
+                        }
+                    }
+                }
+                let m = mean(&all);
+                let p95 = percentile(&mut all, 0.95);
+                println!(
+                    "{:>6} {:>6} {:>10} {:>10.3} {:>10.3} {:>9.2}% {:>11.3}%",
+                    noise,
+                    b,
+                    scale,
+                    m,
+                    p95,
+                    100.0 * wrong as f64 / total.max(1) as f64,
+                    100.0 * worst_scale
+                );
+                if a.verbose {
+                    println!("       in-plane part: mean {:.3} mm", mean(&xy));
+                }
+            }
+        }
+    }
+    Ok(())
+}

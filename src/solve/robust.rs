@@ -1,0 +1,195 @@
+//! The scale from a whole shot with noisy clicks, and whether the clicks are exact.
+//!
+//! With exact clicks the bound over all bones and frames (a bone lying in the picture plane is
+//! drawn at its full length) and the three-point rule are exact. With click noise the plain bound
+//! is a maximum of noisy values and comes out far too large (20-60 % at 1-2 px on a 500 px
+//! figure): here each bone's drawn length is first smoothed over time, its largest value is
+//! corrected for the noise left after smoothing, and only bones long enough on screen for that
+//! noise to be small take part. The rigid triples' candidates are then chosen against this bound.
+
+use glam::DVec2;
+
+use super::scale::{choose_candidate, scale_candidates_from_triple};
+use super::smooth::smooth_series;
+use super::temporal::{strength, variance_ratio};
+use super::{FrameObs, Scales};
+use crate::skeleton::Skeleton;
+
+fn click(obs: &FrameObs, j: usize) -> Option<DVec2> {
+    obs.points
+        .get(j)
+        .copied()
+        .flatten()
+        .filter(|p| p.is_finite())
+}
+
+fn median(v: &mut [f64]) -> Option<f64> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    Some(if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    })
+}
+
+/// How many standard deviations of the remaining noise the largest smoothed length is lowered by.
+const EDGE_SIGMAS: f64 = 1.5;
+/// Bones whose remaining noise exceeds this fraction of their longest drawn length are left out
+/// (when any bone is below it).
+const MAX_REL_NOISE: f64 = 0.005;
+
+/// A lower bound on the global ppu from a whole shot whose clicks have noise `sigma_px`
+/// (pixels per coordinate), robust to that noise; `bones` limits the bones used (`None`: all).
+/// Equal to the plain bound when `sigma_px` is 0.
+pub fn robust_bound(
+    skeleton: &Skeleton,
+    frames: &[FrameObs],
+    sigma_px: f64,
+    bones: Option<&[usize]>,
+) -> Option<f64> {
+    let nv = 2.0 * sigma_px * sigma_px;
+    let mut good: Vec<f64> = Vec::new();
+    let mut all: Vec<f64> = Vec::new();
+    let list: Vec<usize> = match bones {
+        Some(b) => b.to_vec(),
+        None => skeleton.bones().collect(),
+    };
+    for j in list {
+        let Some(p) = skeleton.joints[j].parent else {
+            continue;
+        };
+        let r = skeleton.bone_length(j);
+        if r <= 0.0 {
+            continue;
+        }
+        let drawn = |f: usize| Some(click(&frames[f], j)? - click(&frames[f], p)?);
+        let mut f = 0;
+        let (mut best, mut best_noise) = (0.0f64, 0.0f64);
+        while f < frames.len() {
+            if drawn(f).is_none() {
+                f += 1;
+                continue;
+            }
+            let s = f;
+            while f < frames.len() && drawn(f).is_some() {
+                f += 1;
+            }
+            let mut xs: Vec<f64> = (s..f).map(|k| drawn(k).unwrap().x).collect();
+            let mut ys: Vec<f64> = (s..f).map(|k| drawn(k).unwrap().y).collect();
+            let lam = strength(&xs, &ys, nv, 1.0);
+            if lam > 0.0 {
+                let w = vec![1.0; f - s];
+                smooth_series(&mut xs, &w, lam);
+                smooth_series(&mut ys, &w, lam);
+            }
+            let rest = (nv * variance_ratio(lam)).sqrt();
+            for k in 0..f - s {
+                let l = (xs[k] * xs[k] + ys[k] * ys[k]).sqrt();
+                if l - EDGE_SIGMAS * rest > best - EDGE_SIGMAS * best_noise {
+                    best = l;
+                    best_noise = rest;
+                }
+            }
+        }
+        if best <= 0.0 {
+            continue;
+        }
+        let v = (best - EDGE_SIGMAS * best_noise).max(0.0) / r;
+        all.push(v);
+        if best_noise <= MAX_REL_NOISE * best {
+            good.push(v);
+        }
+    }
+    let pick = if good.is_empty() { all } else { good };
+    pick.into_iter().reduce(f64::max)
+}
+
+/// The median over frames of the three-point estimates, each frame's candidates chosen against
+/// `bound`.
+pub fn triple_median(skeleton: &Skeleton, frames: &[FrameObs], bound: Option<f64>) -> Option<f64> {
+    let triples = skeleton.all_rigid_triples();
+    let mut all = Vec::new();
+    for f in frames {
+        let mut mine = Vec::new();
+        for t in &triples {
+            let seg = skeleton.joints[t[1]].segment;
+            if skeleton.joints[t[2]].segment != seg {
+                continue;
+            }
+            let (Some(a), Some(b), Some(c)) = (click(f, t[0]), click(f, t[1]), click(f, t[2]))
+            else {
+                continue;
+            };
+            let cands = scale_candidates_from_triple([a, b, c], skeleton.triple_lengths(*t));
+            if let Some(c) = choose_candidate(&cands, bound, 0.02) {
+                mine.push(c);
+            }
+        }
+        if let Some(m) = median(&mut mine) {
+            all.push(m);
+        }
+    }
+    median(&mut all)
+}
+
+/// How far the clicks are from a rigid skeleton at these scales: the median over rigid triples
+/// and frames of the misfit of the third side once the depths of the first two follow from their
+/// lengths (relative to the triple's size; 0 for exact clicks), and the largest relative excess of
+/// a drawn bone over its length. `None` for the first when no triple is clicked.
+pub fn misfit(skeleton: &Skeleton, frames: &[FrameObs], scales: &Scales) -> (Option<f64>, f64) {
+    let rest = skeleton.rest_positions();
+    let mut res = Vec::new();
+    for t in skeleton.all_rigid_triples() {
+        let seg = skeleton.joints[t[1]].segment;
+        if skeleton.joints[t[2]].segment != seg {
+            continue;
+        }
+        let ppu = scales.bone_ppu(skeleton, t[1]);
+        if !(ppu.is_finite() && ppu > 0.0) {
+            continue;
+        }
+        let r1 = rest[t[0]].distance_squared(rest[t[1]]);
+        let r2 = rest[t[1]].distance_squared(rest[t[2]]);
+        let r3 = rest[t[2]].distance_squared(rest[t[0]]);
+        let size = r1.max(r2).max(r3);
+        if size <= 0.0 {
+            continue;
+        }
+        for f in frames {
+            let (Some(a), Some(b), Some(c)) = (click(f, t[0]), click(f, t[1]), click(f, t[2]))
+            else {
+                continue;
+            };
+            let a2 = (a - b).length_squared() / (ppu * ppu);
+            let b2 = (b - c).length_squared() / (ppu * ppu);
+            let c2 = (c - a).length_squared() / (ppu * ppu);
+            let z1 = (r1 - a2).max(0.0).sqrt();
+            let z2 = (r2 - b2).max(0.0).sqrt();
+            let want = r3 - c2;
+            let over = (a2 - r1).max(0.0) + (b2 - r2).max(0.0) + (-want).max(0.0);
+            let e = ((z1 + z2).powi(2) - want)
+                .abs()
+                .min(((z1 - z2).powi(2) - want).abs())
+                + over;
+            res.push(e / size);
+        }
+    }
+    let mut excess: f64 = 0.0;
+    for f in frames {
+        for j in skeleton.bones() {
+            let p = skeleton.joints[j].parent.unwrap_or(0);
+            let (Some(a), Some(b)) = (click(f, j), click(f, p)) else {
+                continue;
+            };
+            let r = skeleton.bone_length(j) * scales.bone_ppu(skeleton, j);
+            if r > 0.0 {
+                excess = excess.max((a - b).length() / r - 1.0);
+            }
+        }
+    }
+    (median(&mut res), excess)
+}

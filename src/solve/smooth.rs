@@ -1,0 +1,238 @@
+//! Temporal smoothing of series sampled once per frame: the penalised least squares
+//! `min_x sum_f w_f (x_f - y_f)^2 + lambda sum_f (x_{f-1} - 2 x_f + x_{f+1})^2`, whose normal
+//! equations are pentadiagonal and solved in O(n); and the estimate of the click noise of a shot.
+
+/// A symmetric positive definite pentadiagonal matrix, factored (L D L^T) once and solved for
+/// several right-hand sides.
+#[derive(Debug, Clone, Default)]
+pub struct Penta {
+    d: Vec<f64>,
+    m1: Vec<f64>,
+    m2: Vec<f64>,
+}
+
+impl Penta {
+    /// Factors `diag(w) + lambda D2^T D2` (D2 the second difference) for `w.len()` frames.
+    pub fn smoother(w: &[f64], lambda: f64) -> Penta {
+        let n = w.len();
+        let mut a0: Vec<f64> = w.to_vec();
+        let mut a1 = vec![0.0; n];
+        let mut a2 = vec![0.0; n];
+        if n >= 3 && lambda > 0.0 {
+            for k in 0..n - 2 {
+                // Row (1, -2, 1) at frames k, k+1, k+2.
+                a0[k] += lambda;
+                a0[k + 1] += 4.0 * lambda;
+                a0[k + 2] += lambda;
+                a1[k] -= 2.0 * lambda;
+                a1[k + 1] -= 2.0 * lambda;
+                a2[k] += lambda;
+            }
+        }
+        // A ridge keeps frames without data well posed (linear trends are in the null space).
+        let ridge = 1e-12 * (1.0 + lambda);
+        for a in &mut a0 {
+            *a += ridge;
+        }
+        Penta::factor(&a0, &a1, &a2)
+    }
+
+    /// Factors the matrix with diagonal `a0`, first and second super-diagonals `a1`, `a2`.
+    pub fn factor(a0: &[f64], a1: &[f64], a2: &[f64]) -> Penta {
+        let n = a0.len();
+        let mut d = vec![0.0; n];
+        let mut m1 = vec![0.0; n];
+        let mut m2 = vec![0.0; n];
+        for i in 0..n {
+            let mut di = a0[i];
+            if i >= 1 {
+                di -= m1[i - 1] * m1[i - 1] * d[i - 1];
+            }
+            if i >= 2 {
+                di -= m2[i - 2] * m2[i - 2] * d[i - 2];
+            }
+            let di = if di > 1e-300 { di } else { 1e-300 };
+            d[i] = di;
+            let mut a = a1[i];
+            if i >= 1 {
+                a -= m2[i - 1] * m1[i - 1] * d[i - 1];
+            }
+            m1[i] = a / di;
+            m2[i] = a2[i] / di;
+        }
+        Penta { d, m1, m2 }
+    }
+
+    /// Solves A x = b in place.
+    pub fn solve(&self, b: &mut [f64]) {
+        let n = b.len().min(self.d.len());
+        for i in 0..n {
+            let mut y = b[i];
+            if i >= 1 {
+                y -= self.m1[i - 1] * b[i - 1];
+            }
+            if i >= 2 {
+                y -= self.m2[i - 2] * b[i - 2];
+            }
+            b[i] = y;
+        }
+        for (v, d) in b.iter_mut().zip(&self.d) {
+            *v /= d;
+        }
+        for i in (0..n).rev() {
+            let mut x = b[i];
+            if i + 1 < n {
+                x -= self.m1[i] * b[i + 1];
+            }
+            if i + 2 < n {
+                x -= self.m2[i] * b[i + 2];
+            }
+            b[i] = x;
+        }
+    }
+}
+
+/// Smooths `y` in place with weights `w` (0: no data at that frame) and strength `lambda`
+/// (0 returns `y` where `w > 0`).
+pub fn smooth_series(y: &mut [f64], w: &[f64], lambda: f64) {
+    let p = Penta::smoother(w, lambda);
+    for (v, &wi) in y.iter_mut().zip(w) {
+        *v *= wi;
+    }
+    p.solve(y);
+}
+
+/// Mean square of the second differences of a series.
+pub fn second_difference_power(y: &[f64]) -> f64 {
+    if y.len() < 3 {
+        return 0.0;
+    }
+    let s: f64 = y
+        .windows(3)
+        .map(|w| {
+            let a = w[0] - 2.0 * w[1] + w[2];
+            a * a
+        })
+        .sum();
+    s / (y.len() - 2) as f64
+}
+
+/// The fourth difference of five samples: annihilates cubics; on white noise of standard
+/// deviation s it has standard deviation s * sqrt(70).
+fn fourth_difference(w: &[f64]) -> f64 {
+    w[0] - 4.0 * w[1] + 6.0 * w[2] - 4.0 * w[3] + w[4]
+}
+
+/// Estimates the standard deviation of the click noise (pixels, per coordinate) from series of
+/// clicks (each a run of consecutive frames of one joint's u or v): the lower quartile of the absolute
+/// fourth difference, which smooth motion barely reaches at animation frame rates while click noise
+/// dominates it. Held drawings (repeated clicks) and sudden jumps hardly move a median. `0` when
+/// no series has five samples.
+pub fn estimate_noise<'a>(series: impl Iterator<Item = &'a [f64]>) -> f64 {
+    let mut v: Vec<f64> = Vec::new();
+    for s in series {
+        if s.len() >= 5 {
+            v.extend(s.windows(5).map(|w| fourth_difference(w).abs()));
+        }
+    }
+    v.retain(|x| x.is_finite());
+    if v.is_empty() {
+        return 0.0;
+    }
+    let k = v.len() / 4;
+    let (_, m, _) = v.select_nth_unstable_by(k, f64::total_cmp);
+    // The lower quartile of |N(0, 1)| is 0.3186.
+    *m / (0.318_639_4 * 70f64.sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// Dense reference: builds A and solves by Gaussian elimination.
+    #[allow(clippy::needless_range_loop)]
+    fn dense(w: &[f64], lambda: f64, y: &[f64]) -> Vec<f64> {
+        let n = w.len();
+        let mut a = vec![vec![0.0; n]; n];
+        for i in 0..n {
+            a[i][i] = w[i] + 1e-12 * (1.0 + lambda);
+        }
+        for k in 0..n.saturating_sub(2) {
+            let c = [1.0, -2.0, 1.0];
+            for i in 0..3 {
+                for j in 0..3 {
+                    a[k + i][k + j] += lambda * c[i] * c[j];
+                }
+            }
+        }
+        let mut b: Vec<f64> = y.iter().zip(w).map(|(y, w)| y * w).collect();
+        for c in 0..n {
+            let p = (c..n)
+                .max_by(|&i, &j| a[i][c].abs().total_cmp(&a[j][c].abs()))
+                .unwrap();
+            a.swap(c, p);
+            b.swap(c, p);
+            for r in c + 1..n {
+                let f = a[r][c] / a[c][c];
+                for k in c..n {
+                    a[r][k] -= f * a[c][k];
+                }
+                b[r] -= f * b[c];
+            }
+        }
+        let mut x = vec![0.0; n];
+        for i in (0..n).rev() {
+            let s: f64 = (i + 1..n).map(|k| a[i][k] * x[k]).sum();
+            x[i] = (b[i] - s) / a[i][i];
+        }
+        x
+    }
+
+    proptest! {
+        #[test]
+        fn banded_solve_matches_dense(
+            data in proptest::collection::vec((-10.0f64..10.0, 0.1f64..3.0), 1..40),
+            lambda in 0.0f64..50.0,
+        ) {
+            let y: Vec<f64> = data.iter().map(|d| d.0).collect();
+            let w: Vec<f64> = data.iter().map(|d| d.1).collect();
+            let want = dense(&w, lambda, &y);
+            let mut got = y.clone();
+            smooth_series(&mut got, &w, lambda);
+            for (a, b) in got.iter().zip(&want) {
+                prop_assert!((a - b).abs() < 1e-7 * (1.0 + b.abs()), "{a} vs {b}");
+            }
+        }
+
+        #[test]
+        fn lines_are_kept_and_zero_strength_is_identity(
+            a in -5.0f64..5.0, b in -1.0f64..1.0, n in 3usize..50, lambda in 0.0f64..1e4,
+        ) {
+            let y: Vec<f64> = (0..n).map(|i| a + b * i as f64).collect();
+            let mut s = y.clone();
+            smooth_series(&mut s, &vec![1.0; n], lambda);
+            for (p, q) in s.iter().zip(&y) {
+                prop_assert!((p - q).abs() < 1e-6, "{p} vs {q}");
+            }
+            let mut z: Vec<f64> = (0..n).map(|i| ((i * 7919) % 13) as f64).collect();
+            let z0 = z.clone();
+            smooth_series(&mut z, &vec![1.0; n], 0.0);
+            for (p, q) in z.iter().zip(&z0) {
+                prop_assert!((p - q).abs() < 1e-9);
+            }
+        }
+    }
+
+    #[test]
+    fn noise_estimate_finds_white_noise_and_ignores_smooth_motion() {
+        let mut rng = crate::synth::Rng::new(3);
+        let s: Vec<f64> = (0..4000)
+            .map(|i| 100.0 * (i as f64 * 0.05).sin() + 1.5 * rng.gauss())
+            .collect();
+        let e = estimate_noise(std::iter::once(s.as_slice()));
+        assert!((e - 1.5).abs() < 0.1, "{e}");
+        let smooth: Vec<f64> = (0..400).map(|i| 100.0 * (i as f64 * 0.05).sin()).collect();
+        assert!(estimate_noise(std::iter::once(smooth.as_slice())) < 1e-3);
+    }
+}

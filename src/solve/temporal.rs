@@ -1,0 +1,405 @@
+//! The whole-shot temporal solve: near/far bits inferred over time, and a temporal estimate of
+//! every bone's 3D vector under its fixed length that is robust to click noise.
+//!
+//! Per bone (independently: the paper's unknowns are per bone, relative to the parent) and per run
+//! of consecutive frames where both its ends are clicked:
+//! 1. the drawn 2D bone (child click minus parent click, pixels) is smoothed over time with a
+//!    second-difference penalty whose strength follows the click noise and the bone's own motion
+//!    (a Wiener-like ratio: noise power over motion power, so a fast smear is smoothed less than
+//!    a slow drift, and exact clicks not at all);
+//! 2. the depth magnitude follows from the bone length (eq. 3) on the smoothed drawing;
+//! 3. the signs are chosen by dynamic programming ([`super::infer`]), the user's bits hard;
+//! 4. the signed depth is smoothed too, each frame weighted by how well the drawing fixes it
+//!    (a bone nearly parallel to the picture has an ill-defined depth: its neighbours decide);
+//! 5. the 3D vector is scaled back to the bone's length.
+//!
+//! Strength 0 (no noise) is the paper's per-frame answer with the inferred bits
+//! ([`super::solve_frame`]).
+
+use glam::{DVec2, DVec3};
+
+use super::frame::{bone_depth, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
+use super::infer::infer_signs_on;
+use super::shot::{finish, ShotInput, ShotSolution};
+use super::smooth::{estimate_noise, second_difference_power, smooth_series};
+use super::Depth;
+use crate::skeleton::Skeleton;
+
+/// Relative excess below which a negative radicand is rounding (as in [`solve_frame`]).
+const CLAMP_REPORT_FRAC: f64 = 1e-6;
+
+/// Default multiplier of the 2D smoothing strength (tuned on the accuracy benchmark).
+pub const DEFAULT_XY_GAIN: f64 = 0.3;
+/// Default multiplier of the depth smoothing strength.
+pub const DEFAULT_Z_GAIN: f64 = 0.3;
+
+/// Default share of the bone's own acceleration in the near/far cost.
+pub const DEFAULT_OWN_WEIGHT: f64 = 0.5;
+
+/// Tuning of the temporal solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TemporalParams {
+    /// Click noise to assume, pixels (standard deviation per coordinate). 0: no smoothing.
+    pub noise_px: f64,
+    /// Multiplies the strength of the 2D smoothing.
+    pub xy_gain: f64,
+    /// Multiplies the strength of the depth smoothing.
+    pub z_gain: f64,
+    /// In the near/far inference, the share of the bone's own acceleration in the cost (the rest
+    /// is the acceleration of its end joint relative to the root).
+    pub own_weight: f64,
+}
+
+impl TemporalParams {
+    pub fn new(noise_px: f64) -> TemporalParams {
+        TemporalParams {
+            noise_px,
+            xy_gain: DEFAULT_XY_GAIN,
+            z_gain: DEFAULT_Z_GAIN,
+            own_weight: DEFAULT_OWN_WEIGHT,
+        }
+    }
+}
+
+fn click(obs: &super::FrameObs, j: usize) -> Option<DVec2> {
+    obs.points
+        .get(j)
+        .copied()
+        .flatten()
+        .filter(|p| p.is_finite())
+}
+
+/// Maximal runs `[start, end)` of frames where `ok(f)` holds.
+fn runs(n: usize, ok: impl Fn(usize) -> bool) -> Vec<(usize, usize)> {
+    let mut out = Vec::new();
+    let mut f = 0;
+    while f < n {
+        if !ok(f) {
+            f += 1;
+            continue;
+        }
+        let s = f;
+        while f < n && ok(f) {
+            f += 1;
+        }
+        out.push((s, f));
+    }
+    out
+}
+
+/// The click noise of a shot, pixels per coordinate, estimated from every joint's track relative
+/// to the root (the body's own travel, a jump, a fall, is not noise; the relative tracks of the
+/// trunk move slowly).
+pub fn shot_noise(skeleton: &Skeleton, frames: &[super::FrameObs]) -> f64 {
+    let mut series: Vec<Vec<f64>> = Vec::new();
+    for j in 1..skeleton.len() {
+        let at = |f: usize| Some(click(&frames[f], j)? - click(&frames[f], 0)?);
+        for (s, e) in runs(frames.len(), |f| at(f).is_some()) {
+            if e - s >= 5 {
+                let pts: Vec<DVec2> = (s..e).map(|f| at(f).unwrap()).collect();
+                series.push(pts.iter().map(|p| p.x).collect());
+                series.push(pts.iter().map(|p| p.y).collect());
+            }
+        }
+    }
+    // A relative track carries the noise of two clicks.
+    estimate_noise(series.iter().map(|s| s.as_slice())) / std::f64::consts::SQRT_2
+}
+
+/// Strength of the second-difference penalty for a 2D series with noise variance `noise_var`
+/// per coordinate: noise power over the motion's own second-difference power.
+pub(crate) fn strength(xs: &[f64], ys: &[f64], noise_var: f64, gain: f64) -> f64 {
+    if noise_var <= 0.0 || xs.len() < 3 {
+        return 0.0;
+    }
+    let raw = 0.5 * (second_difference_power(xs) + second_difference_power(ys));
+    // White noise adds 6 noise_var to the second-difference power.
+    let motion = (raw - 6.0 * noise_var).max(0.02 * noise_var);
+    gain * noise_var / motion
+}
+
+/// Variance of the smoother's output on white noise, relative to the noise's own:
+/// the mean of |H|^2 over frequencies, H = 1 / (1 + lambda (2 - 2 cos w)^2).
+pub fn variance_ratio(lambda: f64) -> f64 {
+    if lambda <= 0.0 {
+        return 1.0;
+    }
+    const N: usize = 128;
+    let mut s = 0.0;
+    for i in 0..N {
+        let w = std::f64::consts::PI * (i as f64 + 0.5) / N as f64;
+        let c = 2.0 - 2.0 * w.cos();
+        let h = 1.0 / (1.0 + lambda * c * c);
+        s += h * h;
+    }
+    s / N as f64
+}
+
+/// The default bit of a bone with nothing else to go on: the side of its rest offset.
+fn rest_bit(skeleton: &Skeleton, j: usize) -> Depth {
+    Depth::from_dz(skeleton.joints[j].offset.z)
+}
+
+/// Every joint's track relative to the root (pixels), smoothed over each run of frames where it
+/// and the root are clicked, and per joint the strength used (the last run's). The root's is 0.
+pub fn smoothed_tracks(
+    skel: &Skeleton,
+    frames: &[super::FrameObs],
+    noise_px: f64,
+    gain: f64,
+) -> (Vec<Vec<Option<DVec2>>>, Vec<f64>) {
+    let nf = frames.len();
+    let nj = skel.len();
+    let noise_var = 2.0 * noise_px * noise_px;
+    let mut rel: Vec<Vec<Option<DVec2>>> = vec![vec![None; nf]; nj];
+    let mut rel_lam = vec![0.0; nj];
+    if nj == 0 {
+        return (rel, rel_lam);
+    }
+    for f in 0..nf {
+        if click(&frames[f], 0).is_some() {
+            rel[0][f] = Some(DVec2::ZERO);
+        }
+    }
+    for (j, track) in rel.iter_mut().enumerate().skip(1) {
+        let at = |f: usize| Some(click(&frames[f], j)? - click(&frames[f], 0)?);
+        for (s, e) in runs(nf, |f| at(f).is_some()) {
+            let mut xs: Vec<f64> = (s..e).map(|f| at(f).unwrap().x).collect();
+            let mut ys: Vec<f64> = (s..e).map(|f| at(f).unwrap().y).collect();
+            let lam = strength(&xs, &ys, noise_var, gain);
+            if lam > 0.0 {
+                let w = vec![1.0; e - s];
+                smooth_series(&mut xs, &w, lam);
+                smooth_series(&mut ys, &w, lam);
+            }
+            rel_lam[j] = lam;
+            for f in s..e {
+                track[f] = Some(DVec2::new(xs[f - s], ys[f - s]));
+            }
+        }
+    }
+    (rel, rel_lam)
+}
+
+/// The clicks with every joint's root-relative track smoothed (the root's own click kept), and
+/// the noise left in a smoothed click (pixels, a typical value).
+pub fn smoothed_frames(
+    skel: &Skeleton,
+    frames: &[super::FrameObs],
+    noise_px: f64,
+) -> (Vec<super::FrameObs>, f64) {
+    let (rel, lam) = smoothed_tracks(skel, frames, noise_px, DEFAULT_XY_GAIN);
+    let mut out = frames.to_vec();
+    for (f, o) in out.iter_mut().enumerate() {
+        let root = click(&frames[f], 0);
+        for (j, track) in rel.iter().enumerate().skip(1) {
+            o.points[j] = match (root, track[f]) {
+                (Some(r), Some(d)) => Some(r + d),
+                _ => None,
+            };
+        }
+    }
+    let mut ratios: Vec<f64> = lam.iter().skip(1).map(|&l| variance_ratio(l)).collect();
+    ratios.sort_by(f64::total_cmp);
+    let typical = ratios.get(ratios.len() / 2).copied().unwrap_or(1.0);
+    (out, noise_px * typical.sqrt())
+}
+
+/// Solves a shot over time. `params.noise_px <= 0` gives the per-frame answer with the inferred
+/// bits.
+pub fn solve_shot_temporal(input: &ShotInput, params: &TemporalParams) -> ShotSolution {
+    let skel = input.skeleton;
+    let frames = input.frames;
+    let nf = frames.len();
+    let nj = skel.len();
+    let noise = if params.noise_px.is_finite() {
+        params.noise_px.max(0.0)
+    } else {
+        0.0
+    };
+    // Per frame and joint, the bone vector (camera frame, units), when the bone is drawn.
+    let mut bone: Vec<Vec<Option<DVec3>>> = vec![vec![None; nj]; nf];
+    let mut bits: Vec<Vec<Depth>> = (0..nf)
+        .map(|f| {
+            (0..nj)
+                .map(|j| {
+                    frames[f]
+                        .depth
+                        .get(j)
+                        .copied()
+                        .flatten()
+                        .unwrap_or_else(|| rest_bit(skel, j))
+                })
+                .collect()
+        })
+        .collect();
+    let proposed: Vec<Vec<bool>> = (0..nf)
+        .map(|f| {
+            (0..nj)
+                .map(|j| {
+                    skel.joints[j].parent.is_some()
+                        && frames[f].depth.get(j).copied().flatten().is_none()
+                })
+                .collect()
+        })
+        .collect();
+    let mut clamped: Vec<Vec<Clamp>> = vec![Vec::new(); nf];
+    let noise_var = 2.0 * noise * noise;
+    let (rel, rel_lam) = smoothed_tracks(skel, frames, noise, params.xy_gain);
+    // Every joint's depth relative to the root, as solved so far (parents come first).
+    let mut zrel: Vec<Vec<f64>> = vec![vec![0.0; nf]; nj];
+    for j in 0..nj {
+        let Some(p) = skel.joints[j].parent else {
+            continue;
+        };
+        let r = skel.bone_length(j);
+        let bppu = |f: usize| input.scales_at(f).bone_ppu(skel, j);
+        let drawn = |f: usize| -> Option<DVec2> {
+            let b = bppu(f);
+            if !(b.is_finite() && b > 0.0) {
+                return None;
+            }
+            rel[j][f]?;
+            rel[p][f]?;
+            Some(click(&frames[f], j)? - click(&frames[f], p)?)
+        };
+        let mut last_sign: Option<Depth> = None;
+        for (s, e) in runs(nf, |f| drawn(f).is_some()) {
+            let len = e - s;
+            let raw: Vec<DVec2> = (s..e).map(|f| drawn(f).unwrap()).collect();
+            // Clamps as the user drew them.
+            for (k, d) in raw.iter().enumerate() {
+                let f = s + k;
+                let bp = bppu(f);
+                let dl = d.length() / bp;
+                if let (_, Some(frac)) = bone_depth(r, dl) {
+                    if frac > CLAMP_REPORT_FRAC {
+                        clamped[f].push(Clamp {
+                            joint: j,
+                            excess_px: (dl - r) * bp,
+                            excess_frac: if frac.is_finite() { frac } else { 1e9 },
+                        });
+                    }
+                }
+            }
+            let xs: Vec<f64> = raw.iter().map(|d| d.x).collect();
+            let ys: Vec<f64> = raw.iter().map(|d| d.y).collect();
+            let lam = strength(&xs, &ys, noise_var, params.xy_gain);
+            let plane: Vec<DVec2> = (s..e)
+                .map(|f| {
+                    let d = rel[j][f].unwrap() - rel[p][f].unwrap();
+                    pixel_delta_to_plane(d, bppu(f))
+                })
+                .collect();
+            let depth_abs: Vec<f64> = plane.iter().map(|q| bone_depth(r, q.length()).0).collect();
+            let fixed: Vec<Option<Depth>> = (s..e)
+                .map(|f| frames[f].depth.get(j).copied().flatten())
+                .collect();
+            let mut prior = vec![[0.0; 2]; len];
+            if fixed.iter().all(|b| b.is_none()) {
+                // Nothing anchors this run: the side it had before, else the rest pose's.
+                let want = last_sign.unwrap_or_else(|| rest_bit(skel, j));
+                let tiny = 1e-9 * r * r;
+                prior[0] = match want {
+                    Depth::Near => [0.0, tiny],
+                    Depth::Far => [tiny, 0.0],
+                };
+            }
+            let base: Vec<f64> = (s..e).map(|f| zrel[p][f]).collect();
+            let signs = infer_signs_on(&depth_abs, Some(&base), params.own_weight, &fixed, &prior);
+            last_sign = signs.last().copied();
+            let mut z: Vec<f64> = depth_abs
+                .iter()
+                .zip(&signs)
+                .map(|(a, s)| s.sign() * a)
+                .collect();
+            if lam > 0.0 {
+                // Depth from a smoothed drawing: its error is the drawing's residual error times
+                // |xy| / |z| (the slope of eq. 3), at most about sqrt(2 r e) near the picture
+                // plane. Weights relative to the drawing's (which is 1 per frame).
+                let ratio = 0.5 * (variance_ratio(rel_lam[j]) + variance_ratio(rel_lam[p]));
+                let w: Vec<f64> = (0..len)
+                    .map(|k| {
+                        let bp = bppu(s + k);
+                        let sd2 = noise_var / (bp * bp);
+                        let ss2 = sd2 * ratio;
+                        let a2 = depth_abs[k] * depth_abs[k];
+                        let q2 = plane[k].length_squared();
+                        let lin = if a2 > 0.0 {
+                            ss2 * q2 / a2
+                        } else {
+                            f64::INFINITY
+                        };
+                        let sz2 = lin.min(2.0 * r * ss2.sqrt()) + 1e-300;
+                        (sd2 / sz2).min(1e6)
+                    })
+                    .collect();
+                smooth_series(&mut z, &w, lam * params.z_gain);
+            }
+            for k in 0..len {
+                let f = s + k;
+                let mut zk = z[k];
+                if let Some(b) = fixed[k] {
+                    if b.sign() * zk < 0.0 {
+                        zk = 0.0;
+                    }
+                }
+                let mut v = DVec3::new(plane[k].x, plane[k].y, zk);
+                if lam > 0.0 {
+                    let l = v.length();
+                    if l > 1e-12 * r.max(1e-300) {
+                        v *= r / l;
+                    }
+                }
+                bone[f][j] = Some(v);
+                zrel[j][f] = zrel[p][f] + v.z;
+                bits[f][j] = fixed[k].unwrap_or(if lam > 0.0 {
+                    Depth::from_dz(zk)
+                } else {
+                    signs[k]
+                });
+            }
+        }
+    }
+    let poses: Vec<FramePose> = if noise <= 0.0 {
+        (0..nf)
+            .map(|f| solve_frame(skel, &frames[f], &bits[f], input.scales_at(f), 0.0))
+            .collect()
+    } else {
+        // The root track is smoothed like the bones (its own noise only).
+        let mut root: Vec<Option<DVec3>> = vec![None; nf];
+        for (s, e) in runs(nf, |f| click(&frames[f], 0).is_some()) {
+            let mut xs: Vec<f64> = (s..e).map(|f| click(&frames[f], 0).unwrap().x).collect();
+            let mut ys: Vec<f64> = (s..e).map(|f| click(&frames[f], 0).unwrap().y).collect();
+            let lam = strength(&xs, &ys, noise * noise, params.xy_gain);
+            if lam > 0.0 {
+                let w = vec![1.0; e - s];
+                smooth_series(&mut xs, &w, lam);
+                smooth_series(&mut ys, &w, lam);
+            }
+            for f in s..e {
+                let ppu = input.scales_at(f).pixels_per_unit;
+                if ppu.is_finite() && ppu > 0.0 {
+                    let q = pixel_delta_to_plane(DVec2::new(xs[f - s], ys[f - s]), ppu);
+                    root[f] = Some(DVec3::new(q.x, q.y, 0.0));
+                }
+            }
+        }
+        (0..nf)
+            .map(|f| {
+                let mut pose = FramePose::absent(nj);
+                pose.joints[0] = root[f];
+                #[allow(clippy::needless_range_loop)]
+                for j in 1..nj {
+                    let par = skel.joints[j].parent.unwrap_or(0);
+                    if let (Some(pp), Some(b)) = (pose.joints[par], bone[f][j]) {
+                        pose.joints[j] = Some(pp + b);
+                    }
+                }
+                pose.clamped = std::mem::take(&mut clamped[f]);
+                pose
+            })
+            .collect()
+    };
+    finish(input, poses, bits, proposed)
+}
