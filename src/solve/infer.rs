@@ -17,14 +17,6 @@ use super::Depth;
 /// (two-frame runs) and slightly prefers fewer crossings.
 pub const VELOCITY_WEIGHT: f64 = 0.05;
 
-fn idx(d: Depth) -> usize {
-    match d {
-        Depth::Near => 0,
-        Depth::Far => 1,
-    }
-}
-
-const SIGNS: [f64; 2] = [1.0, -1.0];
 const DEPTHS: [Depth; 2] = [Depth::Near, Depth::Far];
 
 /// Chooses the sign of every frame of one bone's run. `depth_abs[f]` is the magnitude of the
@@ -47,59 +39,58 @@ pub fn infer_signs_on(
     let n = depth_abs.len();
     let joint_w = if base.is_some() { 1.0 - own } else { 0.0 };
     let own_w = if base.is_some() { own } else { 1.0 };
-    let base_at = |f: usize| base.map_or(0.0, |b| b[f]);
-    let acc_cost = |f: usize, c: f64, a: f64, b: f64| -> f64 {
-        // Bone depths c, a, b at frames f-2, f-1, f.
-        let o = c - 2.0 * a + b;
-        let j = o + base_at(f - 2) - 2.0 * base_at(f - 1) + base_at(f);
-        own_w * o * o + joint_w * j * j
-    };
     if n == 0 {
         return Vec::new();
     }
-    let unary = |f: usize, s: usize| -> f64 {
-        match fixed.get(f).copied().flatten() {
-            Some(d) if idx(d) != s => f64::INFINITY,
-            _ => prior.get(f).map_or(0.0, |p| p[s]),
-        }
-    };
-    let z = |f: usize, s: usize| SIGNS[s] * depth_abs[f];
+    // Per frame: the two candidate depths and their unary costs.
+    let zc: Vec<[f64; 2]> = depth_abs.iter().map(|&a| [a, -a]).collect();
+    let un: Vec<[f64; 2]> = (0..n)
+        .map(|f| {
+            let p = prior.get(f).copied().unwrap_or([0.0; 2]);
+            match fixed.get(f).copied().flatten() {
+                Some(Depth::Near) => [p[0], f64::INFINITY],
+                Some(Depth::Far) => [f64::INFINITY, p[1]],
+                None => p,
+            }
+        })
+        .collect();
     if n == 1 {
-        let s = if unary(0, 1) < unary(0, 0) { 1 } else { 0 };
+        let s = if un[0][1] < un[0][0] { 1 } else { 0 };
         return vec![DEPTHS[s]];
     }
     // cost[a][b]: best cost of frames 0..=f with s_{f-1} = a, s_f = b.
     let mut cost = [[0.0f64; 2]; 2];
     for (a, row) in cost.iter_mut().enumerate() {
         for (b, c) in row.iter_mut().enumerate() {
-            let v = z(1, b) - z(0, a);
-            *c = unary(0, a) + unary(1, b) + VELOCITY_WEIGHT * v * v;
+            let v = zc[1][b] - zc[0][a];
+            *c = un[0][a] + un[1][b] + VELOCITY_WEIGHT * v * v;
         }
     }
     // back[f][a][b]: the best s_{f-2} for state (s_{f-1} = a, s_f = b) at frame f.
     let mut back: Vec<[[u8; 2]; 2]> = vec![[[0; 2]; 2]; n];
-    for (f, back_f) in back.iter_mut().enumerate().skip(2) {
+    for f in 2..n {
+        let bd = base.map_or(0.0, |b| b[f - 2] - 2.0 * b[f - 1] + b[f]);
+        let (z0, z1, z2) = (zc[f - 2], zc[f - 1], zc[f]);
         let mut next = [[f64::INFINITY; 2]; 2];
+        let mut bk = [[0u8; 2]; 2];
         for a in 0..2 {
             for b in 0..2 {
-                let ub = unary(f, b);
+                let ub = un[f][b];
                 if ub == f64::INFINITY {
                     continue;
                 }
-                let v = z(f, b) - z(f - 1, a);
-                let mut best = f64::INFINITY;
-                let mut arg = 0u8;
-                for (c, row) in cost.iter().enumerate() {
-                    let t = row[a] + acc_cost(f, z(f - 2, c), z(f - 1, a), z(f, b));
-                    if t < best {
-                        best = t;
-                        arg = c as u8;
-                    }
-                }
+                let mid = z2[b] - 2.0 * z1[a];
+                let o0 = z0[0] + mid;
+                let o1 = z0[1] + mid;
+                let c0 = cost[0][a] + own_w * o0 * o0 + joint_w * (o0 + bd) * (o0 + bd);
+                let c1 = cost[1][a] + own_w * o1 * o1 + joint_w * (o1 + bd) * (o1 + bd);
+                let v = z2[b] - z1[a];
+                let (best, arg) = if c1 < c0 { (c1, 1) } else { (c0, 0) };
                 next[a][b] = best + VELOCITY_WEIGHT * v * v + ub;
-                back_f[a][b] = arg;
+                bk[a][b] = arg;
             }
         }
+        back[f] = bk;
         cost = next;
     }
     let (mut a, mut b) = (0usize, 0usize);

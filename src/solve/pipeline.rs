@@ -6,7 +6,9 @@ use super::robust::{misfit, robust_bound, triple_median};
 use super::root::RootPlan;
 use super::scale::{estimate_scales, ScaleEstimate};
 use super::shot::{ShotInput, ShotSolution};
-use super::temporal::{shot_noise, smoothed_frames, solve_shot_temporal, TemporalParams};
+use super::temporal::{
+    shot_noise, smoothed_frames, smoothed_tracks, solve_shot_with_tracks, TemporalParams,
+};
 use super::{FrameObs, Scales};
 use crate::skeleton::Skeleton;
 
@@ -75,8 +77,10 @@ pub fn solve_observations(
             }
         }
     };
+    let params = TemporalParams::new(smoothing);
+    let tracks = smoothed_tracks(skeleton, frames, smoothing, params.xy_gain);
     let scales = if smoothing > 0.0 {
-        let (smooth, rest) = smoothed_frames(skeleton, frames, smoothing);
+        let (smooth, rest) = smoothed_frames(frames, smoothing, &tracks);
         if options.pixels_per_unit.is_none() {
             let bound = robust_bound(skeleton, &smooth, rest, None);
             let ppu = triple_median(skeleton, &smooth, bound).or(bound);
@@ -106,7 +110,7 @@ pub fn solve_observations(
         scales: std::slice::from_ref(&scales),
         root: &options.root,
     };
-    let solution = solve_shot_temporal(&input, &TemporalParams::new(smoothing));
+    let solution = solve_shot_with_tracks(&input, &params, &tracks);
     Some(Solved {
         solution,
         scales,

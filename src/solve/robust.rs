@@ -10,7 +10,7 @@
 use glam::DVec2;
 
 use super::scale::{choose_candidate, scale_candidates_from_triple};
-use super::smooth::smooth_series;
+use super::smooth::smooth_pair;
 use super::temporal::{strength, variance_ratio};
 use super::{FrameObs, Scales};
 use crate::skeleton::Skeleton;
@@ -42,9 +42,9 @@ const EDGE_SIGMAS: f64 = 1.5;
 /// (when any bone is below it).
 const MAX_REL_NOISE: f64 = 0.005;
 
-/// A lower bound on the global ppu from a whole shot whose clicks have noise `sigma_px`
-/// (pixels per coordinate), robust to that noise; `bones` limits the bones used (`None`: all).
-/// Equal to the plain bound when `sigma_px` is 0.
+/// A lower bound on the global ppu from a whole shot whose clicks (already smoothed over time)
+/// keep a noise of `sigma_px` (pixels per coordinate), robust to that noise; `bones` limits the
+/// bones used (`None`: all). Equal to the plain bound when `sigma_px` is 0.
 pub fn robust_bound(
     skeleton: &Skeleton,
     frames: &[FrameObs],
@@ -78,13 +78,13 @@ pub fn robust_bound(
             while f < frames.len() && drawn(f).is_some() {
                 f += 1;
             }
+            // Smoothed once more per bone: what is left of the noise at a bone's longest drawing
+            // is what biases the bound.
             let mut xs: Vec<f64> = (s..f).map(|k| drawn(k).unwrap().x).collect();
             let mut ys: Vec<f64> = (s..f).map(|k| drawn(k).unwrap().y).collect();
             let lam = strength(&xs, &ys, nv, 1.0);
             if lam > 0.0 {
-                let w = vec![1.0; f - s];
-                smooth_series(&mut xs, &w, lam);
-                smooth_series(&mut ys, &w, lam);
+                smooth_pair(&mut xs, &mut ys, lam);
             }
             let rest = (nv * variance_ratio(lam)).sqrt();
             for k in 0..f - s {

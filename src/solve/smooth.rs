@@ -102,6 +102,14 @@ pub fn smooth_series(y: &mut [f64], w: &[f64], lambda: f64) {
     p.solve(y);
 }
 
+/// Smooths two series sampled at the same frames, every frame weighted 1 (one factorisation).
+pub fn smooth_pair(xs: &mut [f64], ys: &mut [f64], lambda: f64) {
+    let w = vec![1.0; xs.len()];
+    let p = Penta::smoother(&w, lambda);
+    p.solve(xs);
+    p.solve(ys);
+}
+
 /// Mean square of the second differences of a series.
 pub fn second_difference_power(y: &[f64]) -> f64 {
     if y.len() < 3 {
@@ -129,11 +137,17 @@ fn fourth_difference(w: &[f64]) -> f64 {
 /// dominates it. Held drawings (repeated clicks) and sudden jumps hardly move a median. `0` when
 /// no series has five samples.
 pub fn estimate_noise<'a>(series: impl Iterator<Item = &'a [f64]>) -> f64 {
-    let mut v: Vec<f64> = Vec::new();
+    let series: Vec<&[f64]> = series.filter(|s| s.len() >= 5).collect();
+    let total: usize = series.iter().map(|s| s.len() - 4).sum();
+    // A few thousand samples pin a quartile down; a long shot is sampled with a stride.
+    let stride = (total / 8192).max(1);
+    let mut v: Vec<f64> = Vec::with_capacity(total / stride + series.len());
     for s in series {
-        if s.len() >= 5 {
-            v.extend(s.windows(5).map(|w| fourth_difference(w).abs()));
-        }
+        v.extend(
+            s.windows(5)
+                .step_by(stride)
+                .map(|w| fourth_difference(w).abs()),
+        );
     }
     v.retain(|x| x.is_finite());
     if v.is_empty() {

@@ -21,7 +21,7 @@ use glam::{DVec2, DVec3};
 use super::frame::{bone_depth, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
 use super::infer::infer_signs_on;
 use super::shot::{finish, ShotInput, ShotSolution};
-use super::smooth::{estimate_noise, second_difference_power, smooth_series};
+use super::smooth::{estimate_noise, second_difference_power, smooth_pair, smooth_series};
 use super::Depth;
 use crate::skeleton::Skeleton;
 
@@ -142,53 +142,83 @@ fn rest_bit(skeleton: &Skeleton, j: usize) -> Depth {
 
 /// Every joint's track relative to the root (pixels), smoothed over each run of frames where it
 /// and the root are clicked, and per joint the strength used (the last run's). The root's is 0.
+#[derive(Debug, Clone, Default)]
+pub struct Tracks {
+    /// Per joint and frame.
+    pub rel: Vec<Vec<Option<DVec2>>>,
+    /// Per joint.
+    pub lam: Vec<f64>,
+}
+
+/// Smooths every joint's root-relative track for click noise `noise_px`.
 pub fn smoothed_tracks(
     skel: &Skeleton,
     frames: &[super::FrameObs],
     noise_px: f64,
     gain: f64,
-) -> (Vec<Vec<Option<DVec2>>>, Vec<f64>) {
+) -> Tracks {
     let nf = frames.len();
     let nj = skel.len();
     let noise_var = 2.0 * noise_px * noise_px;
     let mut rel: Vec<Vec<Option<DVec2>>> = vec![vec![None; nf]; nj];
     let mut rel_lam = vec![0.0; nj];
     if nj == 0 {
-        return (rel, rel_lam);
+        return Tracks { rel, lam: rel_lam };
     }
     for f in 0..nf {
         if click(&frames[f], 0).is_some() {
             rel[0][f] = Some(DVec2::ZERO);
         }
     }
-    for (j, track) in rel.iter_mut().enumerate().skip(1) {
+    let smooth_joint = |j: usize, track: &mut Vec<Option<DVec2>>| -> f64 {
         let at = |f: usize| Some(click(&frames[f], j)? - click(&frames[f], 0)?);
+        let mut used = 0.0;
         for (s, e) in runs(nf, |f| at(f).is_some()) {
             let mut xs: Vec<f64> = (s..e).map(|f| at(f).unwrap().x).collect();
             let mut ys: Vec<f64> = (s..e).map(|f| at(f).unwrap().y).collect();
             let lam = strength(&xs, &ys, noise_var, gain);
             if lam > 0.0 {
-                let w = vec![1.0; e - s];
-                smooth_series(&mut xs, &w, lam);
-                smooth_series(&mut ys, &w, lam);
+                smooth_pair(&mut xs, &mut ys, lam);
             }
-            rel_lam[j] = lam;
+            used = lam;
             for f in s..e {
                 track[f] = Some(DVec2::new(xs[f - s], ys[f - s]));
             }
         }
+        used
+    };
+    // Joints are independent: two threads share them when the shot is long enough to pay.
+    let half = nj / 2 + 1;
+    let (lo, hi) = rel.split_at_mut(half.min(nj));
+    let (lam_lo, lam_hi) = rel_lam.split_at_mut(half.min(nj));
+    let work = |tracks: &mut [Vec<Option<DVec2>>], lams: &mut [f64], first: usize| {
+        for (k, (t, l)) in tracks.iter_mut().zip(lams.iter_mut()).enumerate() {
+            let j = first + k;
+            if j > 0 {
+                *l = smooth_joint(j, t);
+            }
+        }
+    };
+    if nf * nj >= 4000 {
+        std::thread::scope(|sc| {
+            sc.spawn(|| work(hi, lam_hi, half));
+            work(lo, lam_lo, 0);
+        });
+    } else {
+        work(lo, lam_lo, 0);
+        work(hi, lam_hi, half);
     }
-    (rel, rel_lam)
+    Tracks { rel, lam: rel_lam }
 }
 
 /// The clicks with every joint's root-relative track smoothed (the root's own click kept), and
 /// the noise left in a smoothed click (pixels, a typical value).
 pub fn smoothed_frames(
-    skel: &Skeleton,
     frames: &[super::FrameObs],
     noise_px: f64,
+    tracks: &Tracks,
 ) -> (Vec<super::FrameObs>, f64) {
-    let (rel, lam) = smoothed_tracks(skel, frames, noise_px, DEFAULT_XY_GAIN);
+    let (rel, lam) = (&tracks.rel, &tracks.lam);
     let mut out = frames.to_vec();
     for (f, o) in out.iter_mut().enumerate() {
         let root = click(&frames[f], 0);
@@ -208,6 +238,22 @@ pub fn smoothed_frames(
 /// Solves a shot over time. `params.noise_px <= 0` gives the per-frame answer with the inferred
 /// bits.
 pub fn solve_shot_temporal(input: &ShotInput, params: &TemporalParams) -> ShotSolution {
+    let noise = if params.noise_px.is_finite() {
+        params.noise_px.max(0.0)
+    } else {
+        0.0
+    };
+    let tracks = smoothed_tracks(input.skeleton, input.frames, noise, params.xy_gain);
+    solve_shot_with_tracks(input, params, &tracks)
+}
+
+/// As [`solve_shot_temporal`], with the tracks already smoothed ([`smoothed_tracks`] with the
+/// same noise and gain).
+pub fn solve_shot_with_tracks(
+    input: &ShotInput,
+    params: &TemporalParams,
+    tracks: &Tracks,
+) -> ShotSolution {
     let skel = input.skeleton;
     let frames = input.frames;
     let nf = frames.len();
@@ -217,8 +263,6 @@ pub fn solve_shot_temporal(input: &ShotInput, params: &TemporalParams) -> ShotSo
     } else {
         0.0
     };
-    // Per frame and joint, the bone vector (camera frame, units), when the bone is drawn.
-    let mut bone: Vec<Vec<Option<DVec3>>> = vec![vec![None; nj]; nf];
     let mut bits: Vec<Vec<Depth>> = (0..nf)
         .map(|f| {
             (0..nj)
@@ -244,122 +288,76 @@ pub fn solve_shot_temporal(input: &ShotInput, params: &TemporalParams) -> ShotSo
         })
         .collect();
     let mut clamped: Vec<Vec<Clamp>> = vec![Vec::new(); nf];
-    let noise_var = 2.0 * noise * noise;
-    let (rel, rel_lam) = smoothed_tracks(skel, frames, noise, params.xy_gain);
-    // Every joint's depth relative to the root, as solved so far (parents come first).
-    let mut zrel: Vec<Vec<f64>> = vec![vec![0.0; nf]; nj];
-    for j in 0..nj {
-        let Some(p) = skel.joints[j].parent else {
-            continue;
-        };
-        let r = skel.bone_length(j);
-        let bppu = |f: usize| input.scales_at(f).bone_ppu(skel, j);
-        let drawn = |f: usize| -> Option<DVec2> {
-            let b = bppu(f);
-            if !(b.is_finite() && b > 0.0) {
-                return None;
-            }
-            rel[j][f]?;
-            rel[p][f]?;
-            Some(click(&frames[f], j)? - click(&frames[f], p)?)
-        };
-        let mut last_sign: Option<Depth> = None;
-        for (s, e) in runs(nf, |f| drawn(f).is_some()) {
-            let len = e - s;
-            let raw: Vec<DVec2> = (s..e).map(|f| drawn(f).unwrap()).collect();
-            // Clamps as the user drew them.
-            for (k, d) in raw.iter().enumerate() {
-                let f = s + k;
-                let bp = bppu(f);
-                let dl = d.length() / bp;
-                if let (_, Some(frac)) = bone_depth(r, dl) {
-                    if frac > CLAMP_REPORT_FRAC {
-                        clamped[f].push(Clamp {
-                            joint: j,
-                            excess_px: (dl - r) * bp,
-                            excess_frac: if frac.is_finite() { frac } else { 1e9 },
-                        });
-                    }
-                }
-            }
-            let xs: Vec<f64> = raw.iter().map(|d| d.x).collect();
-            let ys: Vec<f64> = raw.iter().map(|d| d.y).collect();
-            let lam = strength(&xs, &ys, noise_var, params.xy_gain);
-            let plane: Vec<DVec2> = (s..e)
-                .map(|f| {
-                    let d = rel[j][f].unwrap() - rel[p][f].unwrap();
-                    pixel_delta_to_plane(d, bppu(f))
-                })
-                .collect();
-            let depth_abs: Vec<f64> = plane.iter().map(|q| bone_depth(r, q.length()).0).collect();
-            let fixed: Vec<Option<Depth>> = (s..e)
-                .map(|f| frames[f].depth.get(j).copied().flatten())
-                .collect();
-            let mut prior = vec![[0.0; 2]; len];
-            if fixed.iter().all(|b| b.is_none()) {
-                // Nothing anchors this run: the side it had before, else the rest pose's.
-                let want = last_sign.unwrap_or_else(|| rest_bit(skel, j));
-                let tiny = 1e-9 * r * r;
-                prior[0] = match want {
-                    Depth::Near => [0.0, tiny],
-                    Depth::Far => [tiny, 0.0],
-                };
-            }
-            let base: Vec<f64> = (s..e).map(|f| zrel[p][f]).collect();
-            let signs = infer_signs_on(&depth_abs, Some(&base), params.own_weight, &fixed, &prior);
-            last_sign = signs.last().copied();
-            let mut z: Vec<f64> = depth_abs
-                .iter()
-                .zip(&signs)
-                .map(|(a, s)| s.sign() * a)
-                .collect();
-            if lam > 0.0 {
-                // Depth from a smoothed drawing: its error is the drawing's residual error times
-                // |xy| / |z| (the slope of eq. 3), at most about sqrt(2 r e) near the picture
-                // plane. Weights relative to the drawing's (which is 1 per frame).
-                let ratio = 0.5 * (variance_ratio(rel_lam[j]) + variance_ratio(rel_lam[p]));
-                let w: Vec<f64> = (0..len)
-                    .map(|k| {
-                        let bp = bppu(s + k);
-                        let sd2 = noise_var / (bp * bp);
-                        let ss2 = sd2 * ratio;
-                        let a2 = depth_abs[k] * depth_abs[k];
-                        let q2 = plane[k].length_squared();
-                        let lin = if a2 > 0.0 {
-                            ss2 * q2 / a2
-                        } else {
-                            f64::INFINITY
-                        };
-                        let sz2 = lin.min(2.0 * r * ss2.sqrt()) + 1e-300;
-                        (sd2 / sz2).min(1e6)
-                    })
-                    .collect();
-                smooth_series(&mut z, &w, lam * params.z_gain);
-            }
-            for k in 0..len {
-                let f = s + k;
-                let mut zk = z[k];
-                if let Some(b) = fixed[k] {
-                    if b.sign() * zk < 0.0 {
-                        zk = 0.0;
-                    }
-                }
-                let mut v = DVec3::new(plane[k].x, plane[k].y, zk);
-                if lam > 0.0 {
-                    let l = v.length();
-                    if l > 1e-12 * r.max(1e-300) {
-                        v *= r / l;
-                    }
-                }
-                bone[f][j] = Some(v);
-                zrel[j][f] = zrel[p][f] + v.z;
-                bits[f][j] = fixed[k].unwrap_or(if lam > 0.0 {
-                    Depth::from_dz(zk)
-                } else {
-                    signs[k]
-                });
+    // Bones are independent but for the joint term of the near/far cost, which needs the parent's
+    // depth: the subtrees under the root's children go to two threads.
+    let kids: Vec<usize> = skel.children(0).collect();
+    let mut group = vec![0usize; nj];
+    let mut sizes = [0usize; 2];
+    let mut subtree: Vec<(usize, usize)> = kids
+        .iter()
+        .map(|&k| (k, (0..nj).filter(|&j| skel.is_descendant(j, k)).count()))
+        .collect();
+    subtree.sort_by_key(|t| std::cmp::Reverse(t.1));
+    for (k, size) in subtree {
+        let g = if sizes[0] <= sizes[1] { 0 } else { 1 };
+        sizes[g] += size;
+        for (j, slot) in group.iter_mut().enumerate() {
+            if skel.is_descendant(j, k) {
+                *slot = g;
             }
         }
+    }
+    let zeros = vec![0.0; nf];
+    let run_group = |g: usize| -> Vec<(usize, BoneOut)> {
+        let mut done: Vec<(usize, BoneOut)> = Vec::new();
+        for (j, &gj) in group.iter().enumerate().skip(1) {
+            if gj != g {
+                continue;
+            }
+            let p = skel.joints[j].parent.unwrap_or(0);
+            let parent_z = if p == 0 {
+                &zeros
+            } else {
+                match done.iter().find(|(k, _)| *k == p) {
+                    Some((_, o)) => &o.zrel,
+                    None => &zeros,
+                }
+            };
+            let o = solve_bone(input, params, tracks, j, p, parent_z);
+            done.push((j, o));
+        }
+        done
+    };
+    let results: Vec<(usize, BoneOut)> = if nf * nj >= 4000 {
+        std::thread::scope(|sc| {
+            let other = sc.spawn(|| run_group(1));
+            let mut a = run_group(0);
+            a.extend(
+                other
+                    .join()
+                    .unwrap_or_else(|e| std::panic::resume_unwind(e)),
+            );
+            a
+        })
+    } else {
+        let mut a = run_group(0);
+        a.extend(run_group(1));
+        a
+    };
+    let mut bone: Vec<Vec<Option<DVec3>>> = vec![vec![None; nj]; nf];
+    for (j, o) in results {
+        for f in 0..nf {
+            bone[f][j] = o.bone[f];
+            if let Some(b) = o.bits[f] {
+                bits[f][j] = b;
+            }
+        }
+        for (f, c) in o.clamps {
+            clamped[f].push(c);
+        }
+    }
+    for c in &mut clamped {
+        c.sort_by_key(|c| c.joint);
     }
     let poses: Vec<FramePose> = if noise <= 0.0 {
         (0..nf)
@@ -373,9 +371,7 @@ pub fn solve_shot_temporal(input: &ShotInput, params: &TemporalParams) -> ShotSo
             let mut ys: Vec<f64> = (s..e).map(|f| click(&frames[f], 0).unwrap().y).collect();
             let lam = strength(&xs, &ys, noise * noise, params.xy_gain);
             if lam > 0.0 {
-                let w = vec![1.0; e - s];
-                smooth_series(&mut xs, &w, lam);
-                smooth_series(&mut ys, &w, lam);
+                smooth_pair(&mut xs, &mut ys, lam);
             }
             for f in s..e {
                 let ppu = input.scales_at(f).pixels_per_unit;
@@ -402,4 +398,152 @@ pub fn solve_shot_temporal(input: &ShotInput, params: &TemporalParams) -> ShotSo
             .collect()
     };
     finish(input, poses, bits, proposed)
+}
+
+/// What one bone's solve gives, per frame.
+struct BoneOut {
+    bone: Vec<Option<DVec3>>,
+    bits: Vec<Option<Depth>>,
+    zrel: Vec<f64>,
+    clamps: Vec<(usize, Clamp)>,
+}
+
+/// Solves one bone over the shot: `parent_z` is its parent's depth relative to the root.
+fn solve_bone(
+    input: &ShotInput,
+    params: &TemporalParams,
+    tracks: &Tracks,
+    j: usize,
+    p: usize,
+    parent_z: &[f64],
+) -> BoneOut {
+    let skel = input.skeleton;
+    let frames = input.frames;
+    let nf = frames.len();
+    let noise = if params.noise_px.is_finite() {
+        params.noise_px.max(0.0)
+    } else {
+        0.0
+    };
+    let noise_var = 2.0 * noise * noise;
+    let (rel, rel_lam) = (&tracks.rel, &tracks.lam);
+    let mut out = BoneOut {
+        bone: vec![None; nf],
+        bits: vec![None; nf],
+        zrel: vec![0.0; nf],
+        clamps: Vec::new(),
+    };
+    let r = skel.bone_length(j);
+    let fixed_bppu = (input.scales.len() == 1).then(|| input.scales[0].bone_ppu(skel, j));
+    let bppu = |f: usize| fixed_bppu.unwrap_or_else(|| input.scales_at(f).bone_ppu(skel, j));
+    let drawn = |f: usize| -> Option<DVec2> {
+        let b = bppu(f);
+        if !(b.is_finite() && b > 0.0) {
+            return None;
+        }
+        rel[j][f]?;
+        rel[p][f]?;
+        Some(click(&frames[f], j)? - click(&frames[f], p)?)
+    };
+    let mut last_sign: Option<Depth> = None;
+    for (s, e) in runs(nf, |f| drawn(f).is_some()) {
+        let len = e - s;
+        let raw: Vec<DVec2> = (s..e).map(|f| drawn(f).unwrap()).collect();
+        // Clamps as the user drew them.
+        for (k, d) in raw.iter().enumerate() {
+            let f = s + k;
+            let bp = bppu(f);
+            let dl = d.length() / bp;
+            if let (_, Some(frac)) = bone_depth(r, dl) {
+                if frac > CLAMP_REPORT_FRAC {
+                    out.clamps.push((
+                        f,
+                        Clamp {
+                            joint: j,
+                            excess_px: (dl - r) * bp,
+                            excess_frac: if frac.is_finite() { frac } else { 1e9 },
+                        },
+                    ));
+                }
+            }
+        }
+        let xs: Vec<f64> = raw.iter().map(|d| d.x).collect();
+        let ys: Vec<f64> = raw.iter().map(|d| d.y).collect();
+        let lam = strength(&xs, &ys, noise_var, params.xy_gain);
+        let plane: Vec<DVec2> = (s..e)
+            .map(|f| {
+                let d = rel[j][f].unwrap() - rel[p][f].unwrap();
+                pixel_delta_to_plane(d, bppu(f))
+            })
+            .collect();
+        let depth_abs: Vec<f64> = plane.iter().map(|q| bone_depth(r, q.length()).0).collect();
+        let fixed: Vec<Option<Depth>> = (s..e)
+            .map(|f| frames[f].depth.get(j).copied().flatten())
+            .collect();
+        let mut prior = vec![[0.0; 2]; len];
+        if fixed.iter().all(|b| b.is_none()) {
+            // Nothing anchors this run: the side it had before, else the rest pose's.
+            let want = last_sign.unwrap_or_else(|| rest_bit(skel, j));
+            let tiny = 1e-9 * r * r;
+            prior[0] = match want {
+                Depth::Near => [0.0, tiny],
+                Depth::Far => [tiny, 0.0],
+            };
+        }
+        let base: Vec<f64> = (s..e).map(|f| parent_z[f]).collect();
+        let signs = infer_signs_on(&depth_abs, Some(&base), params.own_weight, &fixed, &prior);
+        last_sign = signs.last().copied();
+        let mut z: Vec<f64> = depth_abs
+            .iter()
+            .zip(&signs)
+            .map(|(a, s)| s.sign() * a)
+            .collect();
+        if lam > 0.0 {
+            // Depth from a smoothed drawing: its error is the drawing's residual error times
+            // |xy| / |z| (the slope of eq. 3), at most about sqrt(2 r e) near the picture
+            // plane. Weights relative to the drawing's (which is 1 per frame).
+            let ratio = 0.5 * (variance_ratio(rel_lam[j]) + variance_ratio(rel_lam[p]));
+            let w: Vec<f64> = (0..len)
+                .map(|k| {
+                    let bp = bppu(s + k);
+                    let sd2 = noise_var / (bp * bp);
+                    let ss2 = sd2 * ratio;
+                    let a2 = depth_abs[k] * depth_abs[k];
+                    let q2 = plane[k].length_squared();
+                    let lin = if a2 > 0.0 {
+                        ss2 * q2 / a2
+                    } else {
+                        f64::INFINITY
+                    };
+                    let sz2 = lin.min(2.0 * r * ss2.sqrt()) + 1e-300;
+                    (sd2 / sz2).min(1e6)
+                })
+                .collect();
+            smooth_series(&mut z, &w, lam * params.z_gain);
+        }
+        for k in 0..len {
+            let f = s + k;
+            let mut zk = z[k];
+            if let Some(b) = fixed[k] {
+                if b.sign() * zk < 0.0 {
+                    zk = 0.0;
+                }
+            }
+            let mut v = DVec3::new(plane[k].x, plane[k].y, zk);
+            if lam > 0.0 {
+                let l = v.length();
+                if l > 1e-12 * r.max(1e-300) {
+                    v *= r / l;
+                }
+            }
+            out.bone[f] = Some(v);
+            out.zrel[f] = parent_z[f] + v.z;
+            out.bits[f] = Some(fixed[k].unwrap_or(if lam > 0.0 {
+                Depth::from_dz(zk)
+            } else {
+                signs[k]
+            }));
+        }
+    }
+    out
 }
