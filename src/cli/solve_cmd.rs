@@ -24,6 +24,10 @@ pub struct ShotArgs {
     /// Root depth for every frame: manual[:Z], contact[:JOINT], velocity, scale[:DISTANCE].
     #[arg(long)]
     pub root_depth: Option<String>,
+    /// Temporal smoothing strength: the click noise to assume, in pixels (0: the paper's
+    /// per-frame answer; default: estimated from the shot).
+    #[arg(long)]
+    pub smoothing: Option<f64>,
 }
 
 impl ShotArgs {
@@ -35,6 +39,14 @@ impl ShotArgs {
                 return Err(InputError::new("--pixels-per-unit must be a positive number").into());
             }
             shot.options.pixels_per_unit = Some(p);
+        }
+        if let Some(sm) = self.smoothing {
+            if !(sm.is_finite() && sm >= 0.0) {
+                return Err(
+                    InputError::new("--smoothing must be a number of pixels, 0 or more").into(),
+                );
+            }
+            shot.options.smoothing = Some(sm);
         }
         if let Some(r) = &self.root_depth {
             shot.options.root = super::parse_root_depth(r, &shot.skeleton)?;

@@ -13,8 +13,9 @@
 
 use super::Depth;
 
-/// Weight of the velocity term relative to the acceleration term: small, it only breaks ties
-/// (two-frame runs) and slightly prefers fewer crossings.
+/// Weight of the velocity term relative to the acceleration term: it breaks ties (two-frame
+/// runs) and prefers fewer crossings where the acceleration cannot tell (noisy depths near the
+/// picture plane). Tuned on the accuracy benchmark (0.05 .. 10 tried: larger helps a little with 1 px noise, hurts on exact clicks and makes clean fast crossings fail).
 pub const VELOCITY_WEIGHT: f64 = 0.05;
 
 const DEPTHS: [Depth; 2] = [Depth::Near, Depth::Far];

@@ -81,11 +81,11 @@ pub fn solve_observations(
     let tracks = smoothed_tracks(skeleton, frames, smoothing, params.xy_gain);
     let scales = if smoothing > 0.0 {
         let (smooth, rest) = smoothed_frames(frames, smoothing, &tracks);
-        if options.pixels_per_unit.is_none() {
-            let bound = robust_bound(skeleton, &smooth, rest, None);
-            let ppu = triple_median(skeleton, &smooth, bound).or(bound);
-            estimate.pixels_per_unit = ppu.or(estimate.pixels_per_unit);
-        }
+        // What the shot says about its scale, robust to the noise (reported even when the user
+        // gave one, which wins).
+        let bound = robust_bound(skeleton, &smooth, rest, None);
+        let ppu = triple_median(skeleton, &smooth, bound).or(bound);
+        estimate.pixels_per_unit = ppu.or(estimate.pixels_per_unit);
         let ppu = options.pixels_per_unit.or(estimate.pixels_per_unit)?;
         for (si, seg) in skeleton.segments.iter().enumerate() {
             let b = robust_bound(skeleton, &smooth, rest, Some(&seg.bones));

@@ -1,0 +1,169 @@
+//! The default whole-shot solve on real motion with noisy clicks: its contract (user bits hard,
+//! user scale wins, absent joints absent, strength 0 = the paper's per-frame answer) and that it
+//! beats the per-frame answer on noisy clicks.
+
+use celcap::skeleton::{bvh, Skeleton};
+use celcap::solve::{solve_frame, solve_observations, FrameObs, OrbitCamera, SolveOptions};
+use celcap::synth::{observe, to_view, Rng, View};
+use glam::{DVec2, DVec3};
+use proptest::prelude::*;
+
+struct Shot {
+    skel: Skeleton,
+    worlds: Vec<Vec<DVec3>>,
+    obs: Vec<FrameObs>,
+    times: Vec<f64>,
+    view: View,
+}
+
+fn shot(file: &str, yaw: f64, noise: f64, seed: u64, frames: usize) -> Shot {
+    let src = std::fs::read_to_string(format!("{}/tests/data/{file}", env!("CARGO_MANIFEST_DIR")))
+        .unwrap();
+    let data = bvh::parse(&src, file).unwrap();
+    let skel = data.skeleton.clone();
+    let view = View {
+        camera: OrbitCamera::new(yaw, 10.0),
+        pixels_per_unit: 500.0 / skel.rest_span(),
+        center: DVec2::new(960.0, 540.0),
+    };
+    let mut rng = Rng::new(seed);
+    let worlds: Vec<Vec<DVec3>> = (0..data.frame_count().min(frames))
+        .map(|f| data.world_positions(f))
+        .collect();
+    let obs = worlds
+        .iter()
+        .map(|w| observe(&skel, w, &view, noise, &mut rng))
+        .collect();
+    let times = (0..worlds.len())
+        .map(|f| f as f64 * data.frame_time)
+        .collect();
+    Shot {
+        skel,
+        worlds,
+        obs,
+        times,
+        view,
+    }
+}
+
+/// Mean root-relative error, mm on a 1.7 m figure.
+fn mean_error(s: &Shot, poses: &[celcap::solve::FramePose]) -> f64 {
+    let span = s.skel.rest_span();
+    let (mut sum, mut n) = (0.0, 0usize);
+    for (w, pose) in s.worlds.iter().zip(poses) {
+        let t: Vec<DVec3> = w.iter().map(|&p| to_view(&s.view, p)).collect();
+        let root = pose.joints[0].unwrap();
+        for (j, p) in pose.joints.iter().enumerate().skip(1) {
+            let p = p.unwrap();
+            sum += ((p - root) - (t[j] - t[0])).length() / span * 1700.0;
+            n += 1;
+        }
+    }
+    sum / n as f64
+}
+
+#[test]
+fn smoothing_beats_the_per_frame_answer_on_noisy_clicks() {
+    let s = shot("jumping_jacks.bvh", 45.0, 1.0, 3, 125);
+    let ppu = s.view.pixels_per_unit;
+    let given = SolveOptions {
+        pixels_per_unit: Some(ppu),
+        ..Default::default()
+    };
+    let default = solve_observations(&s.skel, &s.obs, &s.times, &given).unwrap();
+    assert!(
+        (default.smoothing - 1.0).abs() < 0.3,
+        "noise estimate {}",
+        default.smoothing
+    );
+    let paper = solve_observations(
+        &s.skel,
+        &s.obs,
+        &s.times,
+        &SolveOptions {
+            smoothing: Some(0.0),
+            ..given.clone()
+        },
+    )
+    .unwrap();
+    let (a, b) = (
+        mean_error(&s, &default.solution.poses),
+        mean_error(&s, &paper.solution.poses),
+    );
+    assert!(a < 0.8 * b, "default {a} mm, per-frame {b} mm");
+}
+
+#[test]
+fn strength_zero_is_the_paper_answer_and_a_user_scale_wins() {
+    let s = shot("dab.bvh", 30.0, 1.0, 5, 60);
+    let ppu = s.view.pixels_per_unit * 1.01;
+    let o = SolveOptions {
+        pixels_per_unit: Some(ppu),
+        smoothing: Some(0.0),
+        ..Default::default()
+    };
+    let solved = solve_observations(&s.skel, &s.obs, &s.times, &o).unwrap();
+    assert_eq!(solved.scales.pixels_per_unit, ppu);
+    for (f, obs) in s.obs.iter().enumerate() {
+        let bits: Vec<_> = obs
+            .depth
+            .iter()
+            .map(|d| d.unwrap_or(celcap::solve::Depth::Near))
+            .collect();
+        let want = solve_frame(&s.skel, obs, &bits, &solved.scales, 0.0);
+        assert_eq!(solved.solution.poses[f].joints, want.joints, "frame {f}");
+    }
+    // A user scale wins with the default smoothing too.
+    let o = SolveOptions {
+        pixels_per_unit: Some(ppu),
+        ..Default::default()
+    };
+    let solved = solve_observations(&s.skel, &s.obs, &s.times, &o).unwrap();
+    assert_eq!(solved.scales.pixels_per_unit, ppu);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(12))]
+
+    /// Whatever bits the user gives are kept; joints not clicked (and everything below them)
+    /// stay absent; everything else is finite.
+    #[test]
+    fn user_bits_are_hard_and_absent_joints_stay_absent(
+        seed in 0u64..1000,
+        keep in 0.0f64..1.0,
+        drop_joint in 1usize..20,
+        drop_from in 0usize..30,
+        noise in 0.0f64..2.0,
+    ) {
+        let mut s = shot("zombie.bvh", 60.0, noise, seed, 40);
+        let n = s.skel.len();
+        let mut rng = Rng::new(seed ^ 77);
+        for o in s.obs.iter_mut() {
+            for d in o.depth.iter_mut() {
+                if rng.uniform() > keep {
+                    *d = None;
+                }
+            }
+        }
+        let dj = drop_joint % n;
+        for o in s.obs.iter_mut().skip(drop_from).take(5) {
+            o.points[dj] = None;
+        }
+        s.obs[drop_from + 1].points[0] = None;
+        let solved = solve_observations(&s.skel, &s.obs, &s.times, &SolveOptions::default()).unwrap();
+        for (f, o) in s.obs.iter().enumerate() {
+            for j in 0..n {
+                if let Some(b) = o.depth[j] {
+                    prop_assert_eq!(solved.solution.bits[f][j], b, "frame {} joint {}", f, j);
+                    prop_assert!(!solved.solution.proposed[f][j]);
+                }
+                let p = solved.solution.poses[f].joints[j];
+                if o.reachable(&s.skel, j) {
+                    prop_assert!(p.is_some_and(|p| p.is_finite()), "frame {} joint {}: {:?}", f, j, p);
+                } else {
+                    prop_assert!(p.is_none(), "frame {} joint {} should be absent", f, j);
+                }
+            }
+        }
+    }
+}
