@@ -1,14 +1,16 @@
 //! The whole-shot temporal solve: near/far bits inferred over time, and a temporal estimate of
 //! every bone's 3D vector under its fixed length that is robust to click noise.
 //!
-//! Per bone (independently: the paper's unknowns are per bone, relative to the parent) and per run
-//! of consecutive frames where both its ends are clicked:
-//! 1. the drawn 2D bone (child click minus parent click, pixels) is smoothed over time with a
-//!    second-difference penalty whose strength follows the click noise and the bone's own motion
-//!    (a Wiener-like ratio: noise power over motion power, so a fast smear is smoothed less than
-//!    a slow drift, and exact clicks not at all);
-//! 2. the depth magnitude follows from the bone length (eq. 3) on the smoothed drawing;
-//! 3. the signs are chosen by dynamic programming ([`super::infer`]), the user's bits hard;
+//! 1. every joint's click track relative to the root is smoothed over time with a
+//!    second-difference penalty whose strength follows the click noise and that track's own
+//!    motion (a Wiener-like ratio: noise power over motion power, so a fast smear is smoothed less
+//!    than a slow drift, and exact clicks not at all); a bone's drawing is the difference of its
+//!    two ends' smoothed tracks, so every click's noise enters once;
+//! 2. per bone (the paper's unknowns are per bone, relative to the parent) and per run of frames
+//!    where both its ends are clicked, the depth magnitude follows from the bone length (eq. 3)
+//!    on the smoothed drawing;
+//! 3. the signs are chosen by dynamic programming ([`super::infer`]), the user's bits hard, bones
+//!    root to leaves (the cost includes the end joint's acceleration given the parent's depth);
 //! 4. the signed depth is smoothed too, each frame weighted by how well the drawing fixes it
 //!    (a bone nearly parallel to the picture has an ill-defined depth: its neighbours decide);
 //! 5. the 3D vector is scaled back to the bone's length.
