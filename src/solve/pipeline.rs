@@ -2,7 +2,7 @@
 //! scales estimated where the user gave none, bits chosen where the user gave none, root depth by
 //! plan.
 
-use super::robust::{misfit, robust_bound, triple_median};
+use super::robust::{bone_bounds, combine, misfit, triple_median};
 use super::root::RootPlan;
 use super::scale::{estimate_scales, ScaleEstimate};
 use super::shot::{ShotInput, ShotSolution};
@@ -83,12 +83,13 @@ pub fn solve_observations(
         let (smooth, rest) = smoothed_frames(frames, smoothing, &tracks);
         // What the shot says about its scale, robust to the noise (reported even when the user
         // gave one, which wins).
-        let bound = robust_bound(skeleton, &smooth, rest, None);
+        let per_bone = bone_bounds(skeleton, &smooth, rest);
+        let bound = combine(&per_bone, None);
         let ppu = triple_median(skeleton, &smooth, bound).or(bound);
         estimate.pixels_per_unit = ppu.or(estimate.pixels_per_unit);
         let ppu = options.pixels_per_unit.or(estimate.pixels_per_unit)?;
         for (si, seg) in skeleton.segments.iter().enumerate() {
-            let b = robust_bound(skeleton, &smooth, rest, Some(&seg.bones));
+            let b = combine(&per_bone, Some(&seg.bones));
             estimate.segments[si] = b.map_or(1.0, |b| {
                 let k = b / ppu;
                 // Within the noise of the bound, a segment is drawn to scale.

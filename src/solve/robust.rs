@@ -51,14 +51,31 @@ pub fn robust_bound(
     sigma_px: f64,
     bones: Option<&[usize]>,
 ) -> Option<f64> {
-    let nv = 2.0 * sigma_px * sigma_px;
-    let mut good: Vec<f64> = Vec::new();
-    let mut all: Vec<f64> = Vec::new();
-    let list: Vec<usize> = match bones {
-        Some(b) => b.to_vec(),
-        None => skeleton.bones().collect(),
+    let per = bone_bounds(skeleton, frames, sigma_px);
+    combine(&per, bones)
+}
+
+/// The robust bound from per-bone values ([`bone_bounds`]) over `bones` (`None`: all).
+pub fn combine(per: &[Option<(f64, bool)>], bones: Option<&[usize]>) -> Option<f64> {
+    let pick = |j: usize| per.get(j).copied().flatten();
+    let list: Vec<(f64, bool)> = match bones {
+        Some(b) => b.iter().filter_map(|&j| pick(j)).collect(),
+        None => (0..per.len()).filter_map(pick).collect(),
     };
-    for j in list {
+    let good = list.iter().filter(|x| x.1).map(|x| x.0).reduce(f64::max);
+    good.or_else(|| list.iter().map(|x| x.0).reduce(f64::max))
+}
+
+/// Per joint, the robust bound of the bone ending there and whether the bone is long enough on
+/// screen for it to be trusted (`None`: root, zero length, never drawn).
+pub fn bone_bounds(
+    skeleton: &Skeleton,
+    frames: &[FrameObs],
+    sigma_px: f64,
+) -> Vec<Option<(f64, bool)>> {
+    let nv = 2.0 * sigma_px * sigma_px;
+    let mut out = vec![None; skeleton.len()];
+    for j in skeleton.bones() {
         let Some(p) = skeleton.joints[j].parent else {
             continue;
         };
@@ -99,13 +116,9 @@ pub fn robust_bound(
             continue;
         }
         let v = (best - EDGE_SIGMAS * best_noise).max(0.0) / r;
-        all.push(v);
-        if best_noise <= MAX_REL_NOISE * best {
-            good.push(v);
-        }
+        out[j] = Some((v, best_noise <= MAX_REL_NOISE * best));
     }
-    let pick = if good.is_empty() { all } else { good };
-    pick.into_iter().reduce(f64::max)
+    out
 }
 
 /// The median over frames of the three-point estimates, each frame's candidates chosen against
