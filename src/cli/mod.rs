@@ -4,12 +4,13 @@
 mod export_cmd;
 mod render_cmd;
 mod session_cmd;
+mod bench_accuracy_cmd;
 mod skeleton_cmd;
 mod solve_cmd;
 mod synth_cmd;
 
 use std::ffi::OsString;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use clap::{Parser, Subcommand};
 
@@ -45,6 +46,9 @@ pub enum Command {
     /// List, show and check skeleton plugins.
     #[command(subcommand)]
     Skeleton(skeleton_cmd::SkeletonCmd),
+    /// Accuracy benchmark of the default solve on real motions (see docs/accuracy.md).
+    #[command(hide = true)]
+    BenchAccuracy(bench_accuracy_cmd::BenchAccuracyArgs),
 }
 
 /// Parses the arguments and runs the command.
@@ -75,6 +79,7 @@ where
         Command::Render(a) => render_cmd::run(&a),
         Command::New(a) => session_cmd::run_new(&a),
         Command::Import(a) => session_cmd::run_import(&a),
+        Command::BenchAccuracy(a) => bench_accuracy_cmd::run(&a),
     }
 }
 

@@ -281,6 +281,7 @@ impl Session {
             pixels_per_unit: self.file.scale.pixels_per_unit,
             segment_scales,
             root: plan,
+            smoothing: None,
         }
     }
 
