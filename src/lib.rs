@@ -12,5 +12,6 @@ pub mod shot;
 pub mod skeleton;
 pub mod solve;
 pub mod synth;
+pub mod tui;
 
 pub use error::{Error, InputError, Result};

@@ -1,6 +1,7 @@
 //! The command line (clap). Each subcommand lives in its own module; this one parses and
 //! dispatches. Exit codes: 0 success, 2 bad input or usage, 1 anything else.
 
+mod annotate_cmd;
 mod skeleton_cmd;
 mod solve_cmd;
 mod synth_cmd;
@@ -33,6 +34,13 @@ pub enum Command {
     /// List, show and check skeleton plugins.
     #[command(subcommand)]
     Skeleton(skeleton_cmd::SkeletonCmd),
+    /// Annotate a session in the terminal: place joints, near/far, root depth, scales, 3D preview.
+    Annotate(annotate_cmd::AnnotateArgs),
+    /// List the annotate keys (merged with the user's key file).
+    Keymap(annotate_cmd::KeymapArgs),
+    /// Speed figures of the terminal UI (docs/performance.md).
+    #[command(hide = true)]
+    BenchTui(annotate_cmd::BenchTuiArgs),
 }
 
 /// Parses the arguments and runs the command.
@@ -59,6 +67,9 @@ where
         Command::Solve(a) => solve_cmd::run(&a),
         Command::Skeleton(c) => skeleton_cmd::run(&c),
         Command::Synth(a) => synth_cmd::run(&a),
+        Command::Annotate(a) => annotate_cmd::run(&a),
+        Command::Keymap(a) => annotate_cmd::keymap(&a),
+        Command::BenchTui(a) => annotate_cmd::bench(&a),
     }
 }
 
