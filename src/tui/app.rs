@@ -187,6 +187,7 @@ impl App {
             store,
         };
         app.joint = app.skeleton_click_order().first().copied().unwrap_or(0);
+        app.load_dims();
         app.resolve();
         app.select_first_unplaced();
         let (w, h) = app.image_size();
@@ -671,7 +672,7 @@ impl App {
             .file
             .frames
             .get(&src)
-            .is_none_or(|a| a.joints.is_empty())
+            .map_or(true, |a| a.joints.is_empty())
         {
             self.status = format!("frame {src} has no joints to copy");
             return;

@@ -729,17 +729,21 @@ pub fn help_lines(app: &App) -> Vec<Line<'static>> {
         }
         let keys = app.keymap.key_names(super::commands::CommandId(i));
         out.push(Line::from(vec![
-            Span::styled(format!("  {keys:<22.22}"), Style::default().fg(NEAR)),
+            Span::styled(format!("  {keys:<16.16} "), Style::default().fg(NEAR)),
             Span::raw(c.doc.to_string()),
         ]));
     }
     out.push(Line::from(""));
     out.push(Line::from(Span::styled(
-        "Mouse: click places the selected joint (or picks one up), drag moves it, click the timeline to go there, wheel steps frames.",
+        "Mouse: a click places the selected joint (or picks one up),",
         Style::default().fg(DIM),
     )));
     out.push(Line::from(Span::styled(
-        "Markers: ● near  ○ far (yours)  • ◦ proposed by the program  × occluded  ◆ root",
+        "  drag moves it, click the timeline to go there, wheel steps frames.",
+        Style::default().fg(DIM),
+    )));
+    out.push(Line::from(Span::styled(
+        "Markers: ● near  ○ far (your bits)  • ◦ proposed  × occluded  ◆ root",
         Style::default().fg(DIM),
     )));
     out
@@ -749,7 +753,7 @@ fn draw_help(buf: &mut Buffer, app: &App, area: Rect, scroll: u16) {
     if area.width < 4 || area.height < 3 {
         return;
     }
-    let w = area.width.saturating_sub(4).min(110);
+    let w = area.width.saturating_sub(2).min(190);
     let h = area.height.saturating_sub(2);
     let r = Rect::new(area.x + (area.width - w) / 2, area.y + 1, w, h);
     Clear.render(r, buf);
@@ -757,10 +761,33 @@ fn draw_help(buf: &mut Buffer, app: &App, area: Rect, scroll: u16) {
         .borders(Borders::ALL)
         .title(" help: ↑ ↓ scroll, any other key closes ")
         .style(Style::default().bg(Color::Rgb(20, 20, 26)));
+    let inner = block.inner(r);
+    block.render(r, buf);
     let lines = help_lines(app);
-    let max = (lines.len() as u16).saturating_sub(h.saturating_sub(2));
-    Paragraph::new(lines)
-        .block(block)
-        .scroll((scroll.min(max), 0))
-        .render(r, buf);
+    // Two columns when there is room, split at a section break near the middle.
+    let (left, right) = if inner.width >= 150 {
+        let mid = lines.len() / 2;
+        let split = (mid..lines.len())
+            .find(|&i| lines[i].width() == 0)
+            .unwrap_or(mid);
+        let mut l = lines;
+        let r = l.split_off(split.min(l.len()));
+        let r: Vec<Line> = r.into_iter().skip_while(|x| x.width() == 0).collect();
+        (l, Some(r))
+    } else {
+        (lines, None)
+    };
+    let rows = left.len().max(right.as_ref().map_or(0, |r| r.len())) as u16;
+    let scroll = scroll.min(rows.saturating_sub(inner.height));
+    match right {
+        Some(rl) => {
+            let [a, b] = Layout::default()
+                .direction(Direction::Horizontal)
+                .constraints([Constraint::Percentage(50), Constraint::Percentage(50)])
+                .areas(inner);
+            Paragraph::new(left).scroll((scroll, 0)).render(a, buf);
+            Paragraph::new(rl).scroll((scroll, 0)).render(b, buf);
+        }
+        None => Paragraph::new(left).scroll((scroll, 0)).render(inner, buf),
+    }
 }

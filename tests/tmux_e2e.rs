@@ -1,0 +1,217 @@
+//! End to end in a real terminal: `celcap annotate` in tmux at 160x48; place a joint with the
+//! keys, another with an SGR mouse click, nudge one, flip a bit, quit with `q`; check the exit
+//! status and the saved session. Skipped (with a message) when tmux is not installed.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use celcap::session::{BitSource, FrameSource, Session, SessionFile};
+use celcap::tui::app::{Action, App};
+use celcap::tui::keymap::Keymap;
+use celcap::tui::store::MemoryStore;
+
+fn bin() -> PathBuf {
+    PathBuf::from(env!("CARGO_BIN_EXE_celcap"))
+}
+
+fn have_tmux() -> bool {
+    Command::new("tmux")
+        .arg("-V")
+        .output()
+        .is_ok_and(|o| o.status.success())
+}
+
+struct Tmux {
+    socket: String,
+    /// An empty configuration (the user's is not read).
+    conf: PathBuf,
+}
+
+impl Tmux {
+    fn cmd(&self, args: &[&str]) -> std::process::Output {
+        Command::new("tmux")
+            .args(["-L", &self.socket, "-f"])
+            .arg(&self.conf)
+            .args(args)
+            .output()
+            .expect("tmux runs")
+    }
+
+    fn capture(&self) -> String {
+        String::from_utf8_lossy(&self.cmd(&["capture-pane", "-p", "-t", "e2e"]).stdout).into_owned()
+    }
+
+    fn wait_for(&self, what: &str) -> String {
+        let t = Instant::now();
+        loop {
+            let s = self.capture();
+            if s.contains(what) {
+                return s;
+            }
+            if t.elapsed() > Duration::from_secs(30) {
+                panic!("timed out waiting for {what:?}; the screen:\n{s}");
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+    }
+
+    fn keys(&self, keys: &[&str]) {
+        let mut a = vec!["send-keys", "-t", "e2e"];
+        a.extend_from_slice(keys);
+        assert!(self.cmd(&a).status.success());
+    }
+
+    fn literal(&self, text: &str) {
+        assert!(self
+            .cmd(&["send-keys", "-t", "e2e", "-l", text])
+            .status
+            .success());
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        let _ = self.cmd(&["kill-server"]);
+    }
+}
+
+fn make_session(dir: &Path) -> PathBuf {
+    let frames = dir.join("frames");
+    std::fs::create_dir_all(&frames).unwrap();
+    let pic =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/drawings/char1/texture.png");
+    for i in 0..3 {
+        std::fs::copy(&pic, frames.join(format!("f{i}.png"))).unwrap();
+    }
+    let path = dir.join("shot.yaml");
+    std::fs::write(
+        &path,
+        "format: celcap-session/1\nskeleton: human\nsource:\n  frames: frames\n  fps: 12\n# end of celcap session\n",
+    )
+    .unwrap();
+    path
+}
+
+#[test]
+fn annotate_in_tmux_places_nudges_flips_and_quits() {
+    if !have_tmux() {
+        eprintln!("SKIPPED: tmux is not installed (the end-to-end terminal test needs it)");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = make_session(dir.path());
+    let rc = dir.path().join("rc");
+    let conf = dir.path().join("tmux.conf");
+    std::fs::write(&conf, "").unwrap();
+    let tmux = Tmux {
+        socket: format!("celcap-e2e-{}", std::process::id()),
+        conf,
+    };
+    let script = format!(
+        "cd '{}' && env XDG_CONFIG_HOME='{}' '{}' annotate shot.yaml; echo $? > '{}'; sleep 60",
+        dir.path().display(),
+        dir.path().display(),
+        bin().display(),
+        rc.display()
+    );
+    let o = tmux.cmd(&[
+        "new-session",
+        "-d",
+        "-s",
+        "e2e",
+        "-x",
+        "160",
+        "-y",
+        "48",
+        &script,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    tmux.wait_for("20 not placed yet");
+    // Inside tmux the picture is in half blocks.
+    let screen = tmux.wait_for("▀");
+    assert!(screen.contains("frame 0/2"), "{screen}");
+
+    // Keys: place Hips at the cursor (the picture's centre).
+    tmux.keys(&["Enter"]);
+    tmux.wait_for("19 not placed yet");
+    // The mouse: an SGR click at column 61, row 21 (1-based) places Spine there.
+    tmux.literal("\x1b[<0;61;21M");
+    tmux.literal("\x1b[<0;61;21m");
+    tmux.wait_for("18 not placed yet");
+    // Back to Spine, nudge it two pixels right and one down, flip its bit.
+    tmux.keys(&["BTab", "Right", "Right", "Down", "f"]);
+    tmux.wait_for("Spine: ");
+    tmux.keys(&["?"]);
+    let help = tmux.wait_for("near/far");
+    assert!(help.contains("undo") && help.contains("scale"), "{help}");
+    // Any key closes the help (not Escape: Escape then q in quick succession reads as alt-q).
+    tmux.keys(&["Space"]);
+    let t = Instant::now();
+    while tmux.capture().contains("any other key closes") {
+        assert!(t.elapsed() < Duration::from_secs(30), "help did not close");
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    tmux.keys(&["q"]);
+    let t = Instant::now();
+    while !rc.exists() {
+        assert!(
+            t.elapsed() < Duration::from_secs(30),
+            "celcap did not quit: {}",
+            tmux.capture()
+        );
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    std::thread::sleep(Duration::from_millis(100));
+    assert_eq!(std::fs::read_to_string(&rc).unwrap().trim(), "0");
+
+    // Where the click lands, from the same layout.
+    let sk = celcap::skeleton::load_skeleton("human").unwrap();
+    let s = Session::new(SessionFile::new("human", FrameSource::default()), sk, 3);
+    let mut probe = App::new(
+        Box::new(MemoryStore::new(s, vec![dir.path().join("frames/f0.png")])),
+        Keymap::defaults(),
+    );
+    probe.update(Action::Resize {
+        width: 160,
+        height: 48,
+    });
+    let click = probe.viewport().to_px(60, 20).unwrap();
+
+    let saved = celcap::session::file::read(&path).unwrap();
+    let hips = saved.mark(0, "Hips").expect("Hips saved");
+    assert_eq!(hips.at, Some([254.0, 301.0]));
+    let spine = saved.mark(0, "Spine").expect("Spine saved");
+    let at = spine.at.unwrap();
+    assert!(
+        (at[0] - (click[0] + 2.0)).abs() < 2e-3,
+        "{at:?} vs click {click:?}"
+    );
+    assert!(
+        (at[1] - (click[1] + 1.0)).abs() < 2e-3,
+        "{at:?} vs click {click:?}"
+    );
+    assert!(
+        matches!(spine.depth, Some((_, BitSource::User))),
+        "{spine:?}"
+    );
+    assert!(saved.is_key(0));
+}
+
+#[test]
+fn annotate_without_a_terminal_exits_2_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = make_session(dir.path());
+    let o = Command::new(bin())
+        .arg("annotate")
+        .arg(&path)
+        .stdin(std::process::Stdio::null())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("terminal") && err.contains("shot.yaml"),
+        "{err}"
+    );
+}

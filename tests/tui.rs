@@ -1,0 +1,423 @@
+//! The terminal UI without a terminal: key sequences against the application state, and
+//! TestBackend snapshots of the main screens.
+
+use std::path::PathBuf;
+
+use celcap::session::{BitSource, FrameSource, JointMark, RootStrategy, Session, SessionFile};
+use celcap::skeleton::load_skeleton;
+use celcap::solve::Depth;
+use celcap::tui::app::{Action, App, Panel};
+use celcap::tui::images::{Encoder, Images};
+use celcap::tui::keymap::{Key, Keymap};
+use celcap::tui::store::MemoryStore;
+use celcap::tui::view::{self, Painter};
+use ratatui::backend::TestBackend;
+use ratatui::Terminal;
+
+fn picture() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/drawings/char1/texture.png")
+}
+
+/// A human session of `frames` frames with the rest pose placed on frame 0 (scaled to a picture
+/// of 508x602), nothing elsewhere.
+fn session(frames: usize, placed: bool) -> Session {
+    let sk = load_skeleton("human").unwrap();
+    let mut file = SessionFile::new(
+        "human",
+        FrameSource {
+            frame_count: Some(frames),
+            ..FrameSource::default()
+        },
+    );
+    if placed {
+        let rest = sk.rest_positions();
+        let fa = file.frames.entry(0).or_default();
+        fa.key = true;
+        for (j, p) in rest.iter().enumerate() {
+            fa.joints.insert(
+                sk.name(j).to_string(),
+                JointMark::at(254.0 + p.x * 250.0, 330.0 - p.y * 250.0),
+            );
+        }
+    }
+    Session::new(file, sk, frames)
+}
+
+fn app_with(s: Session, pictures: bool) -> App {
+    let images = if pictures { vec![picture()] } else { vec![] };
+    let mut a = App::new(Box::new(MemoryStore::new(s, images)), Keymap::defaults());
+    a.update(Action::Resize {
+        width: 160,
+        height: 48,
+    });
+    a
+}
+
+fn keys(app: &mut App, names: &[&str]) {
+    for n in names {
+        app.update(Action::Key(Key::parse(n).unwrap()));
+    }
+}
+
+fn close(a: [f64; 2], b: [f64; 2]) -> bool {
+    (a[0] - b[0]).abs() < 1e-3 && (a[1] - b[1]).abs() < 1e-3
+}
+
+fn mark(app: &App, joint: &str) -> Option<JointMark> {
+    app.session().file.mark(app.frame, joint).copied()
+}
+
+#[test]
+fn enter_places_joints_in_click_order_and_advances() {
+    let mut a = app_with(session(3, false), true);
+    assert_eq!(a.joint_name(), "Hips");
+    keys(&mut a, &["enter"]);
+    let hips = mark(&a, "Hips").unwrap().at.unwrap();
+    // The cursor starts at the picture's centre (508x602).
+    assert_eq!(hips, [254.0, 301.0]);
+    assert_eq!(a.joint_name(), "Spine");
+    // The cursor moves with the arrows for a joint not placed yet; enter places it there.
+    keys(&mut a, &["up", "up", "shift-up", "enter"]);
+    assert_eq!(mark(&a, "Spine").unwrap().at.unwrap(), [254.0, 289.0]);
+    assert_eq!(a.joint_name(), "Chest");
+    assert!(a.session().file.is_key(0));
+}
+
+#[test]
+fn arrows_nudge_a_placed_joint_by_one_or_ten_pixels_and_finer_when_zoomed() {
+    let mut a = app_with(session(3, true), true);
+    keys(&mut a, &["tab"]); // all placed: the selection wraps from Hips to Spine.
+    let name = a.joint_name();
+    let p0 = mark(&a, &name).unwrap().at.unwrap();
+    keys(&mut a, &["right"]);
+    assert_eq!(mark(&a, &name).unwrap().at.unwrap(), [p0[0] + 1.0, p0[1]]);
+    keys(&mut a, &["shift-down"]);
+    assert_eq!(
+        mark(&a, &name).unwrap().at.unwrap(),
+        [p0[0] + 1.0, p0[1] + 10.0]
+    );
+    keys(&mut a, &["z", "left"]);
+    assert_eq!(
+        mark(&a, &name).unwrap().at.unwrap(),
+        [p0[0] + 0.5, p0[1] + 10.0]
+    );
+    // Undo walks the edits back.
+    keys(&mut a, &["u", "u", "u"]);
+    assert_eq!(mark(&a, &name).unwrap().at.unwrap(), p0);
+    keys(&mut a, &["ctrl-r"]);
+    assert_eq!(mark(&a, &name).unwrap().at.unwrap(), [p0[0] + 1.0, p0[1]]);
+}
+
+#[test]
+fn flip_turns_a_proposed_bit_into_the_users_opposite_one() {
+    let mut a = app_with(session(3, true), true);
+    keys(&mut a, &["tab"]);
+    let j = a.joint;
+    let name = a.joint_name();
+    let (proposed, src) = a.bit_of(j).unwrap();
+    assert_eq!(src, BitSource::Proposed);
+    keys(&mut a, &["f"]);
+    assert_eq!(
+        mark(&a, &name).unwrap().depth,
+        Some((proposed.flipped(), BitSource::User))
+    );
+    keys(&mut a, &["f"]);
+    assert_eq!(
+        mark(&a, &name).unwrap().depth,
+        Some((proposed, BitSource::User))
+    );
+    // The root has no bit.
+    keys(&mut a, &["backtab", "f"]);
+    assert_eq!(a.joint_name(), "Hips");
+    assert_eq!(mark(&a, "Hips").unwrap().depth, None);
+    assert!(a.status.contains("root"), "{}", a.status);
+}
+
+#[test]
+fn occluded_delete_key_and_copy() {
+    let mut a = app_with(session(3, true), true);
+    keys(&mut a, &["o"]);
+    assert!(mark(&a, "Hips").unwrap().occluded);
+    keys(&mut a, &["o", "x"]);
+    assert_eq!(mark(&a, "Hips"), None);
+    keys(&mut a, &["u"]);
+    assert!(mark(&a, "Hips").is_some());
+    // Copy frame 0 onto frame 1.
+    keys(&mut a, &[".", "c"]);
+    assert_eq!(a.frame, 1);
+    assert_eq!(
+        a.session().file.frames[&1].joints,
+        a.session().file.frames[&0].joints
+    );
+    assert!(a.session().file.is_key(1));
+    keys(&mut a, &["k"]);
+    assert!(!a.session().file.is_key(1));
+    // Key frame jumps.
+    keys(&mut a, &["end", "<"]);
+    assert_eq!(a.frame, 0);
+}
+
+#[test]
+fn a_click_places_and_a_drag_moves_as_one_edit() {
+    let mut a = app_with(session(3, false), true);
+    let vp = a.viewport();
+    let (c, r) = (vp.cells.x + 10, vp.cells.y + 5);
+    let want = vp.to_px(c, r).unwrap();
+    a.update(Action::Click { col: c, row: r });
+    assert!(close(mark(&a, "Hips").unwrap().at.unwrap(), want));
+    assert_eq!(a.joint_name(), "Spine");
+    // Pick up Hips and drag it.
+    a.update(Action::Click { col: c, row: r });
+    assert_eq!(a.joint_name(), "Hips");
+    a.update(Action::Drag {
+        col: c + 3,
+        row: r + 1,
+    });
+    a.update(Action::Drag {
+        col: c + 6,
+        row: r + 2,
+    });
+    // Not applied until released.
+    assert!(close(mark(&a, "Hips").unwrap().at.unwrap(), want));
+    a.update(Action::Release {
+        col: c + 6,
+        row: r + 2,
+    });
+    let moved = vp.to_px(c + 6, r + 2).unwrap();
+    assert!(close(mark(&a, "Hips").unwrap().at.unwrap(), moved));
+    keys(&mut a, &["u"]);
+    assert!(close(mark(&a, "Hips").unwrap().at.unwrap(), want));
+    // A click on the timeline goes to that frame.
+    let g = a.geometry();
+    a.update(Action::Click {
+        col: g.timeline.x + g.timeline.width - 1,
+        row: g.timeline.y,
+    });
+    assert_eq!(a.frame, 2);
+}
+
+#[test]
+fn segment_scales_step_and_reset() {
+    let mut a = app_with(session(3, true), true);
+    keys(&mut a, &["S", "]"]);
+    assert_eq!(a.panel, Panel::Scales);
+    let seg = a.session().skeleton.segments[0].name.clone();
+    let (est, user, _) = a.scale_values(1);
+    assert_eq!(user, None);
+    keys(&mut a, &["+"]);
+    let (_, user, _) = a.scale_values(1);
+    assert!((user.unwrap() - (est.unwrap() + 0.01)).abs() < 1e-9);
+    keys(&mut a, &["}"]);
+    let (_, user, _) = a.scale_values(1);
+    assert!((user.unwrap() - (est.unwrap() + 0.11)).abs() < 1e-9);
+    keys(&mut a, &["e"]);
+    assert_eq!(a.scale_values(1).1, None);
+    assert!(a
+        .session()
+        .file
+        .scale
+        .segments
+        .get(&seg)
+        .map_or(true, |s| s.user.is_none()));
+}
+
+#[test]
+fn root_depth_for_a_marked_range_cycles_strategies() {
+    let mut a = app_with(session(10, true), true);
+    keys(&mut a, &[".", ".", "m", ".", ".", ".", "r"]);
+    let r = &a.session().file.root_depth;
+    assert_eq!(r.len(), 1);
+    assert_eq!((r[0].start, r[0].end), (2, 5));
+    assert!(matches!(r[0].strategy, RootStrategy::Manual { .. }));
+    keys(&mut a, &["+"]);
+    match a.session().file.root_depth[0].strategy {
+        RootStrategy::Manual { z } => assert!(z > 0.0),
+        ref o => panic!("{o:?}"),
+    }
+    keys(&mut a, &["r"]);
+    assert!(matches!(
+        a.session().file.root_depth[0].strategy,
+        RootStrategy::Contact { .. }
+    ));
+    keys(&mut a, &["r"]);
+    assert_eq!(
+        a.session().file.root_depth[0].strategy,
+        RootStrategy::Velocity
+    );
+    keys(&mut a, &["r"]);
+    assert!(matches!(
+        a.session().file.root_depth[0].strategy,
+        RootStrategy::Scale { .. }
+    ));
+    keys(&mut a, &["e"]);
+    assert!(a.session().file.root_depth.is_empty());
+}
+
+#[test]
+fn help_takes_keys_while_open_and_q_quits() {
+    let mut a = app_with(session(3, true), true);
+    keys(&mut a, &["?"]);
+    assert!(a.help.is_some());
+    keys(&mut a, &["down", "down"]);
+    assert_eq!(a.help, Some(2));
+    // Any other key closes the help and does nothing else.
+    keys(&mut a, &["q"]);
+    assert!(a.help.is_none());
+    assert!(!a.quit);
+    keys(&mut a, &["q"]);
+    assert!(a.quit);
+}
+
+#[test]
+fn playback_ticks_through_frames_and_wraps() {
+    let mut a = app_with(session(3, true), true);
+    a.update(Action::Tick);
+    assert_eq!(a.frame, 0);
+    keys(&mut a, &["space"]);
+    for _ in 0..4 {
+        a.update(Action::Tick);
+    }
+    assert_eq!(a.frame, 1);
+}
+
+#[test]
+fn problems_are_found_and_jumped_to() {
+    let mut s = session(6, true);
+    // Frame 4: a key frame with one joint only.
+    let e = s
+        .file
+        .edit_joint(4, "Hips", Some(JointMark::at(250.0, 300.0)));
+    s.apply(e);
+    let mut a = app_with(s, true);
+    assert!(a.problems[4]);
+    keys(&mut a, &["n"]);
+    assert_eq!(a.frame, 4);
+    assert!(a.status.contains("not placed"), "{}", a.status);
+}
+
+#[test]
+fn user_keys_apply() {
+    let km = Keymap::with_overrides("flip_bit: [b]\n", "keys.yaml").unwrap();
+    let mut a = App::new(Box::new(MemoryStore::new(session(3, true), vec![])), km);
+    keys(&mut a, &["tab", "b"]);
+    let name = a.joint_name();
+    assert!(matches!(
+        mark(&a, &name).unwrap().depth,
+        Some((_, BitSource::User))
+    ));
+    let before = a.session().file.clone();
+    keys(&mut a, &["f"]);
+    assert_eq!(a.session().file, before);
+}
+
+fn render(app: &mut App, w: u16, h: u16) -> Terminal<TestBackend> {
+    app.update(Action::Resize {
+        width: w,
+        height: h,
+    });
+    app.load_dims();
+    let mut painter = Painter {
+        images: Images::synchronous(),
+        encoder: Encoder::halfblocks(),
+    };
+    let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
+    t.draw(|f| view::draw(f, app, &mut painter)).unwrap();
+    t
+}
+
+#[test]
+fn any_size_draws_without_a_panic() {
+    for pictures in [true, false] {
+        let mut a = app_with(session(5, true), pictures);
+        for (w, h) in [
+            (1, 1),
+            (2, 1),
+            (1, 3),
+            (5, 2),
+            (10, 4),
+            (30, 8),
+            (59, 11),
+            (61, 13),
+            (200, 60),
+        ] {
+            render(&mut a, w, h);
+            keys(&mut a, &["?"]);
+            render(&mut a, w, h);
+            keys(&mut a, &["esc", "z", "z", "right"]);
+            for &c in &[0u16, w / 2, w.saturating_sub(1)] {
+                a.update(Action::Click { col: c, row: h / 2 });
+                a.update(Action::Release { col: c, row: h / 2 });
+            }
+            render(&mut a, w, h);
+        }
+    }
+}
+
+#[test]
+fn snapshot_main_screen_with_a_picture() {
+    let mut a = app_with(session(12, true), true);
+    keys(&mut a, &["tab", "tab", "f"]);
+    let t = render(&mut a, 120, 36);
+    insta::assert_snapshot!("main_with_picture", t.backend());
+}
+
+#[test]
+fn snapshot_blank_canvas_and_panels() {
+    let mut a = app_with(session(12, true), false);
+    keys(&mut a, &["d", "d"]);
+    let t = render(&mut a, 120, 36);
+    insta::assert_snapshot!("main_blank_canvas_orbited", t.backend());
+    keys(&mut a, &["S"]);
+    let t = render(&mut a, 120, 36);
+    insta::assert_snapshot!("scales_panel", t.backend());
+    keys(&mut a, &["m", ".", ".", "r"]);
+    let t = render(&mut a, 120, 36);
+    insta::assert_snapshot!("root_panel", t.backend());
+}
+
+#[test]
+fn snapshot_help() {
+    let mut a = app_with(session(3, true), false);
+    keys(&mut a, &["?"]);
+    let t = render(&mut a, 160, 48);
+    let text = format!("{}", t.backend());
+    for word in ["near/far", "scale", "undo", "quit"] {
+        assert!(text.contains(word), "help names {word}");
+    }
+    insta::assert_snapshot!("help", t.backend());
+}
+
+#[test]
+fn keymap_doc_is_current() {
+    let want = Keymap::defaults().markdown();
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("docs/keymap.md");
+    let have = std::fs::read_to_string(&path).unwrap_or_default();
+    if have != want {
+        if std::env::var_os("CELCAP_UPDATE_DOCS").is_some() {
+            std::fs::write(&path, &want).unwrap();
+        } else {
+            panic!("docs/keymap.md is out of date: run `celcap keymap --markdown > docs/keymap.md` (or this test with CELCAP_UPDATE_DOCS=1)");
+        }
+    }
+}
+
+#[test]
+fn near_and_far_markers_differ_from_proposed_ones() {
+    let mut a = app_with(session(3, true), false);
+    keys(&mut a, &["tab"]);
+    let t = render(&mut a, 160, 48);
+    let before = format!("{}", t.backend());
+    assert!(
+        !before.contains('●') && !before.contains('○'),
+        "only proposed bits yet"
+    );
+    keys(&mut a, &["f"]);
+    let j = a.joint;
+    let t = render(&mut a, 160, 48);
+    let after = format!("{}", t.backend());
+    let want = match a.bit_of(j).unwrap().0 {
+        Depth::Near => '●',
+        Depth::Far => '○',
+    };
+    assert!(after.contains(want));
+}
