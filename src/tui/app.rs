@@ -254,18 +254,15 @@ impl App {
     /// Reads picture sizes (headers only) for the current frame. Called before drawing.
     pub fn load_dims(&mut self) {
         if let Some(p) = self.store.frame_image(self.frame) {
-            if !self.dims.contains_key(&p) {
-                let d = image::image_dimensions(&p).ok();
-                self.dims.insert(p, d);
-            }
+            self.dims
+                .entry(p)
+                .or_insert_with_key(|p| image::image_dimensions(p).ok());
         }
     }
 
     /// The bit a joint has on this frame and who set it (the solve proposes the missing ones).
     pub fn bit_of(&self, joint: usize) -> Option<(Depth, BitSource)> {
-        if self.session().skeleton.joints.get(joint)?.parent.is_none() {
-            return None;
-        }
+        self.session().skeleton.joints.get(joint)?.parent?;
         if let Some((d, BitSource::User)) = self.mark_of(joint).and_then(|m| m.depth) {
             return Some((d, BitSource::User));
         }
@@ -583,11 +580,11 @@ impl App {
         let e = self.session().file.edit_joint(self.frame, &name, Some(m));
         if self.apply(e) {
             self.status = format!(
-                "{name}: {} its parent",
+                "{name}: {}",
                 if new == Depth::Near {
-                    "near (toward the viewer from)"
+                    "near (in front of its parent, toward the viewer)"
                 } else {
-                    "far (away from the viewer from)"
+                    "far (behind its parent, away from the viewer)"
                 }
             );
         }
