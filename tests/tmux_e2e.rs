@@ -16,10 +16,27 @@ fn bin() -> PathBuf {
 }
 
 fn have_tmux() -> bool {
-    Command::new("tmux")
+    let ok = Command::new("tmux")
         .arg("-V")
         .output()
-        .is_ok_and(|o| o.status.success())
+        .is_ok_and(|o| o.status.success());
+    if ok && !null_is_a_device() {
+        // tmux's server cannot start without it ("server exited unexpectedly").
+        eprintln!("SKIPPED: /dev/null is not a character device (something replaced it with a file), so tmux cannot start");
+        return false;
+    }
+    ok
+}
+
+#[cfg(unix)]
+fn null_is_a_device() -> bool {
+    use std::os::unix::fs::FileTypeExt;
+    std::fs::metadata("/dev/null").is_ok_and(|m| m.file_type().is_char_device())
+}
+
+#[cfg(not(unix))]
+fn null_is_a_device() -> bool {
+    true
 }
 
 struct Tmux {
@@ -213,5 +230,59 @@ fn annotate_without_a_terminal_exits_2_at_once() {
     assert!(
         err.contains("terminal") && err.contains("shot.yaml"),
         "{err}"
+    );
+}
+
+#[test]
+fn sigterm_restores_the_terminal_and_saves_the_session() {
+    if !have_tmux() {
+        eprintln!("SKIPPED: tmux is not installed (the end-to-end terminal test needs it)");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let path = make_session(dir.path());
+    let rc = dir.path().join("rc");
+    let pid = dir.path().join("pid");
+    let conf = dir.path().join("tmux.conf");
+    std::fs::write(&conf, "").unwrap();
+    let tmux = Tmux {
+        socket: format!("celcap-e2e-term-{}", std::process::id()),
+        conf,
+    };
+    // The inner shell execs celcap, so the pid it writes is celcap's.
+    let script = format!(
+        "cd '{}' && env XDG_CONFIG_HOME='{}' sh -c 'echo $$ > pid; exec \"$0\" annotate shot.yaml' '{}'; echo $? > '{}'; echo AFTER; sleep 60",
+        dir.path().display(),
+        dir.path().display(),
+        bin().display(),
+        rc.display()
+    );
+    let o = tmux.cmd(&[
+        "new-session",
+        "-d",
+        "-s",
+        "e2e",
+        "-x",
+        "160",
+        "-y",
+        "48",
+        &script,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    tmux.wait_for("20 not placed yet");
+    tmux.keys(&["Enter"]);
+    tmux.wait_for("19 not placed yet");
+    let pid: String = std::fs::read_to_string(&pid).unwrap().trim().to_string();
+    let st = Command::new("kill").args(["-TERM", &pid]).status().unwrap();
+    assert!(st.success());
+    let screen = tmux.wait_for("AFTER");
+    // The alternate screen is gone: the UI's frame is no longer drawn.
+    assert!(!screen.contains("not placed yet"), "{screen}");
+    assert!(screen.contains("saved"), "{screen}");
+    // The session file itself holds the edit (saved, not only journaled).
+    let saved = celcap::session::file::read(&path).unwrap();
+    assert_eq!(
+        saved.mark(0, "Hips").and_then(|m| m.at),
+        Some([254.0, 301.0])
     );
 }
