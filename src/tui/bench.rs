@@ -176,11 +176,11 @@ pub fn run(frames: usize) -> Result<String> {
         // Let the prefetch settle so it does not compete.
         std::thread::sleep(Duration::from_millis(500));
         draw(&mut term, &mut app, &mut painter)?;
+        // A full repaint: what a fresh terminal gets.
         let full = {
-            term.clear().map_err(|e| Error::Other(e.to_string()))?;
-            let b0 = bytes.0.get();
-            draw(&mut term, &mut app, &mut painter)?;
-            bytes.0.get() - b0
+            let (mut fresh, fresh_bytes) = counting_terminal(160, 48)?;
+            draw(&mut fresh, &mut app, &mut painter)?;
+            fresh_bytes.0.get()
         };
         let mut sizes = Vec::new();
         let mut times = Vec::new();
@@ -213,6 +213,41 @@ pub fn run(frames: usize) -> Result<String> {
             pct(&mut times, 0.95),
             mean(&updates),
         );
+        // The same with the session in memory: what the UI itself costs, without the journal's
+        // fsync (the disk's share).
+        {
+            let session = app.session().clone();
+            let images: Vec<std::path::PathBuf> = (0..session.frame_count.min(8))
+                .filter_map(|f| app.store.frame_image(f))
+                .collect();
+            let mut mem = App::new(
+                Box::new(super::store::MemoryStore::new(session, images)),
+                Keymap::defaults(),
+            );
+            mem.update(Action::Resize {
+                width: 160,
+                height: 48,
+            });
+            draw(&mut term, &mut mem, &mut painter)?;
+            let mut times = Vec::new();
+            let mut sizes = Vec::new();
+            for i in 0..200 {
+                let b0 = bytes.0.get();
+                let t = Instant::now();
+                mem.update(Action::Command(if i % 2 == 0 { right } else { left }));
+                draw(&mut term, &mut mem, &mut painter)?;
+                times.push(t.elapsed());
+                sizes.push(bytes.0.get() - b0);
+            }
+            sizes.sort();
+            report += &format!(
+                "keystroke to painted screen without the journal (session in memory): mean {:.2} ms, median {:.2} ms, 95th percentile {:.2} ms; median {} bytes\n",
+                mean(&times),
+                pct(&mut times.clone(), 0.5),
+                pct(&mut times, 0.95),
+                sizes[sizes.len() / 2],
+            );
+        }
         report += &format!(
             "peak resident memory: {}\n",
             peak_rss_mb().map_or("unknown".into(), |m| format!("{m:.0} MB"))
