@@ -177,6 +177,10 @@ pub fn run_store(
     let _ = std::panic::take_hook();
     match result {
         Ok(r) => {
+            if r.is_err() && app.store.is_dirty() {
+                // The terminal failed (e.g. it went away): keep the edits in the file too.
+                let _ = app.store.save();
+            }
             if stop.load(Ordering::SeqCst) {
                 let saved = app.store.save();
                 eprintln!(
