@@ -322,7 +322,7 @@ fn joint_lines(app: &App, height: usize) -> Vec<Line<'static>> {
             None if m.is_some_and(|m| m.occluded) => format!("{:>14}", "hidden"),
             None => format!("{:>14}", "—"),
         };
-        let bit = match app.bit_of(j) {
+        let bit = match app.bit_of(j).filter(|_| m.is_some()) {
             Some((Depth::Near, BitSource::User)) => {
                 Span::styled("near ", Style::default().fg(NEAR))
             }
@@ -538,19 +538,24 @@ fn draw_preview(buf: &mut Buffer, app: &App, area: Rect) {
         .iter()
         .map(|p| p.map(|q| cam.project(q)))
         .collect();
-    let Some(center) = proj
-        .first()
-        .copied()
-        .flatten()
-        .or_else(|| proj.iter().flatten().next().copied())
-    else {
+    // Centred on the figure (its projected bounding box), at a size fixed by the skeleton.
+    let mut lo = glam::DVec2::splat(f64::INFINITY);
+    let mut hi = glam::DVec2::splat(f64::NEG_INFINITY);
+    for p in proj.iter().flatten() {
+        lo = lo.min(*p);
+        hi = hi.max(*p);
+    }
+    let center = (lo + hi) / 2.0;
+    if !center.is_finite() {
         Paragraph::new("no joint solved on this frame")
             .style(Style::default().fg(DIM))
             .render(inner, buf);
         return;
-    };
+    }
     // Square dots: a braille cell is 2 x 4 dots on a cell about 1 x 2 wide.
-    let half = 0.65 * sk.rest_span().max(1e-6);
+    let half = (0.6 * sk.rest_span())
+        .max(0.55 * (hi - lo).max_element())
+        .max(1e-6);
     let aspect = inner.width as f64 / (inner.height as f64 * 2.0);
     let (hx, hy) = if aspect >= 1.0 {
         (half * aspect, half)
