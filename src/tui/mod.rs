@@ -140,6 +140,8 @@ pub fn run_store(
         signal_hook::flag::register(sig, stop.clone())
             .map_err(|e| Error::Other(format!("cannot watch signals: {e}")))?;
     }
+    // The graphics query switches raw mode on and off itself: ask before taking the terminal.
+    let picker = pick(options.graphics);
     enable_raw_mode().map_err(|e| Error::Other(format!("cannot use the terminal: {e}")))?;
     // From here on, every way out restores the terminal.
     let prev_hook = std::panic::take_hook();
@@ -147,7 +149,6 @@ pub fn run_store(
         restore_terminal();
         prev_hook(info);
     }));
-    let picker = pick(options.graphics);
     let mut out = std::io::stdout();
     let entered = if options.no_mouse {
         execute!(out, EnterAlternateScreen, cursor::Hide)
