@@ -231,20 +231,23 @@ pub fn run(frames: usize) -> Result<String> {
             draw(&mut term, &mut mem, &mut painter)?;
             let mut times = Vec::new();
             let mut sizes = Vec::new();
+            let mut updates = Vec::new();
             for i in 0..200 {
                 let b0 = bytes.0.get();
                 let t = Instant::now();
                 mem.update(Action::Command(if i % 2 == 0 { right } else { left }));
+                updates.push(t.elapsed());
                 draw(&mut term, &mut mem, &mut painter)?;
                 times.push(t.elapsed());
                 sizes.push(bytes.0.get() - b0);
             }
             sizes.sort();
             report += &format!(
-                "keystroke to painted screen without the journal (session in memory): mean {:.2} ms, median {:.2} ms, 95th percentile {:.2} ms; median {} bytes\n",
+                "keystroke to painted screen without the journal (session in memory): mean {:.2} ms, median {:.2} ms, 95th percentile {:.2} ms (of which the edit and re-solve: mean {:.2} ms); median {} bytes\n",
                 mean(&times),
                 pct(&mut times.clone(), 0.5),
                 pct(&mut times, 0.95),
+                mean(&updates),
                 sizes[sizes.len() / 2],
             );
         }
