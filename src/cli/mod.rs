@@ -2,6 +2,7 @@
 //! dispatches. Exit codes: 0 success, 2 bad input or usage, 1 anything else.
 
 mod annotate_cmd;
+mod session_cmd;
 mod skeleton_cmd;
 mod solve_cmd;
 mod synth_cmd;
@@ -31,6 +32,11 @@ pub enum Command {
     Solve(solve_cmd::SolveArgs),
     /// Make 2D keypoints from a BVH motion seen from a chosen angle (tests, benchmarks, examples).
     Synth(synth_cmd::SynthArgs),
+    /// Create an empty annotation session over a folder (or glob) of PNG/JPEG frames.
+    New(session_cmd::NewArgs),
+    /// Make an annotation session from 2D joints (celcap-keypoints/1, COCO, OpenPose,
+    /// AnimatedDrawings char_cfg.yaml).
+    Import(session_cmd::ImportArgs),
     /// List, show and check skeleton plugins.
     #[command(subcommand)]
     Skeleton(skeleton_cmd::SkeletonCmd),
@@ -70,6 +76,8 @@ where
         Command::Annotate(a) => annotate_cmd::run(&a),
         Command::Keymap(a) => annotate_cmd::keymap(&a),
         Command::BenchTui(a) => annotate_cmd::bench(&a),
+        Command::New(a) => session_cmd::run_new(&a),
+        Command::Import(a) => session_cmd::run_import(&a),
     }
 }
 

@@ -18,7 +18,7 @@ pub const END_MARK: &str = "# end of celcap session";
 pub fn parse(src: &str) -> Result<SessionFile, InputError> {
     // A syntax error first (it has the most precise location), then the format, then the fields.
     let value: serde_yaml::Value =
-        serde_yaml::from_str(src).map_err(|e| InputError::from_yaml(&e))?;
+        serde_yaml::from_str(src).map_err(|e| unclosed_bracket(src, InputError::from_yaml(&e)))?;
     let format = value.get("format").and_then(|f| f.as_str());
     match format {
         Some(FORMAT) => {}
@@ -41,10 +41,77 @@ pub fn parse(src: &str) -> Result<SessionFile, InputError> {
             .at(Some(1), Some(1)))
         }
     }
+    check_root_fields(&value, src)?;
     let file: SessionFile = serde_yaml::from_str(src).map_err(|e| InputError::from_yaml(&e))?;
     check_end(src)?;
     validate(&file, src)?;
     Ok(file)
+}
+
+/// The YAML parser notices an unclosed `[` or `{` only on a later line: point at the line that
+/// opened it.
+fn unclosed_bracket(src: &str, e: InputError) -> InputError {
+    let Some(at) = e.location.line else {
+        return e;
+    };
+    if !(e.message.contains("expected ',' or ']'") || e.message.contains("expected ',' or '}'")) {
+        return e;
+    }
+    let mut depth = 0i32;
+    let mut opened: Option<(usize, usize)> = None;
+    for (i, line) in src.lines().enumerate().take(at) {
+        for (c, ch) in line.chars().enumerate() {
+            match ch {
+                '[' | '{' => {
+                    if depth == 0 {
+                        opened = Some((i + 1, c + 1));
+                    }
+                    depth += 1;
+                }
+                ']' | '}' => depth -= 1,
+                _ => {}
+            }
+        }
+        if i + 1 < at && depth > 0 {
+            // Still open at the end of a line before the error: that is the culprit.
+            let (l, c) = opened.unwrap_or((i + 1, 1));
+            return InputError {
+                location: crate::error::Location {
+                    line: Some(l),
+                    column: Some(c),
+                    ..e.location
+                },
+                message: format!("{} (the bracket opened here is never closed)", e.message),
+            };
+        }
+        depth = depth.max(0);
+    }
+    e
+}
+
+/// serde cannot deny unknown fields in a root-depth range (its strategy is flattened): check here.
+fn check_root_fields(value: &serde_yaml::Value, src: &str) -> Result<(), InputError> {
+    let Some(ranges) = value.get("root_depth").and_then(|r| r.as_sequence()) else {
+        return Ok(());
+    };
+    const KNOWN: [&str; 6] = ["start", "end", "strategy", "z", "joint", "distance"];
+    let from = line_col(src, "root_depth:").0.unwrap_or(1);
+    for (i, r) in ranges.iter().enumerate() {
+        let Some(m) = r.as_mapping() else { continue };
+        for k in m.keys() {
+            let k = k.as_str().unwrap_or("?");
+            if !KNOWN.contains(&k) {
+                let tail: String = src.lines().skip(from).collect::<Vec<_>>().join("\n");
+                let (l, c) = line_col(&tail, &format!("{k}:"));
+                return Err(InputError::new(format!(
+                    "root_depth[{i}]: unknown field `{k}`, expected one of {}",
+                    KNOWN.join(", ")
+                ))
+                .at(l.map(|l| l + from), c));
+            }
+        }
+    }
+    Ok(())
 }
 
 /// A saved file's last non-blank line is the end mark.
@@ -67,8 +134,10 @@ fn check_end(src: &str) -> Result<(), InputError> {
 }
 
 fn validate(f: &SessionFile, src: &str) -> Result<(), InputError> {
-    let at = |needle: &str| line_of(src, needle);
-    let bad = |msg: String, needle: &str| Err(InputError::new(msg).at(at(needle), None));
+    let bad = |msg: String, needle: &str| {
+        let (l, c) = line_col(src, needle);
+        Err(InputError::new(msg).at(l, c))
+    };
     let s = &f.source;
     if !(s.fps.is_finite() && s.fps > 0.0) {
         return bad(
@@ -126,6 +195,16 @@ fn validate(f: &SessionFile, src: &str) -> Result<(), InputError> {
         }
     }
     Ok(())
+}
+
+/// Line and column (1-based) of the first occurrence of `needle`.
+pub fn line_col(src: &str, needle: &str) -> (Option<usize>, Option<usize>) {
+    for (i, l) in src.lines().enumerate() {
+        if let Some(b) = l.find(needle) {
+            return (Some(i + 1), Some(l[..b].chars().count() + 1));
+        }
+    }
+    (None, None)
 }
 
 /// The canonical text of a session (ends with [`END_MARK`]).
@@ -192,17 +271,33 @@ pub fn skeleton_spec(session_path: &Path, spec: &str) -> String {
 }
 
 /// Loads the skeleton a session names (a path relative to the session file, or a plugin id).
-pub fn load_session_skeleton(session_path: &Path, file: &SessionFile) -> Result<Skeleton> {
+/// `src` is the session's text, to point at its `skeleton:` line (else the canonical text's).
+pub fn load_session_skeleton(
+    session_path: &Path,
+    file: &SessionFile,
+    src: Option<&str>,
+) -> Result<Skeleton> {
     load_skeleton(&skeleton_spec(session_path, &file.skeleton)).map_err(|e| match e {
         Error::Input(ie) => Error::Input(InputError {
             message: format!("skeleton '{}': {}", file.skeleton, ie.message),
             location: if ie.location.file.is_some() {
                 ie.location
             } else {
-                crate::error::Location {
-                    file: Some(session_path.display().to_string()),
-                    line: line_of(&to_yaml(file), "skeleton:"),
-                    column: None,
+                {
+                    let canonical;
+                    let text = match src {
+                        Some(t) => t,
+                        None => {
+                            canonical = to_yaml(file);
+                            &canonical
+                        }
+                    };
+                    let (line, column) = line_col(text, "skeleton:");
+                    crate::error::Location {
+                        file: Some(session_path.display().to_string()),
+                        line,
+                        column,
+                    }
                 }
             },
         }),
@@ -231,6 +326,22 @@ mod tests {
         assert_eq!(e.location.line, Some(2));
         let other = t.replace("celcap-session/1", "celcap-keypoints/1");
         assert!(parse(&other).is_err());
+    }
+
+    #[test]
+    fn unknown_root_depth_fields_are_refused() {
+        let mut f = SessionFile::new("human", FrameSource::default());
+        f.root_depth.push(crate::session::RootRange {
+            start: 0,
+            end: 3,
+            strategy: RootStrategy::Manual { z: 1.0 },
+        });
+        let t = to_yaml(&f).replace("  z: 1.0", "  zz: 1.0");
+        let e = parse(&t).unwrap_err();
+        assert!(e.message.contains("zz"), "{e}");
+        let line = t.lines().position(|l| l.contains("zz:")).unwrap() + 1;
+        assert_eq!(e.location.line, Some(line), "{e}");
+        assert_eq!(e.location.column, Some(3));
     }
 
     #[test]
@@ -324,6 +435,14 @@ mod round_trip {
                 at: Some([1.0 / 3.0, -2.5e-7]),
                 depth: Some((Depth::Far, BitSource::Proposed)),
                 occluded: true,
+            },
+        );
+        a.joints.insert(
+            "mixamorig:Left Toe #1".into(),
+            JointMark {
+                at: Some([-0.0, 12.0]),
+                depth: None,
+                occluded: false,
             },
         );
         a.joints.insert(

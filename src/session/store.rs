@@ -19,7 +19,9 @@ use super::{Edit, Session, SessionFile};
 /// Changes older than this are saved by [`SessionStore::save_if_due`].
 pub const AUTOSAVE_AFTER: Duration = Duration::from_secs(3);
 
-/// An open session file: the session in memory, its lock, its journal.
+/// An open session file: the session in memory, its lock, its journal. Make every change through
+/// [`apply`](Self::apply), [`undo`](Self::undo) and [`redo`](Self::redo) (not `session.apply`),
+/// or it is not journaled.
 #[derive(Debug)]
 pub struct SessionStore {
     pub session: Session,
@@ -242,12 +244,57 @@ fn write_atomic(path: &Path, bytes: &[u8], no_overwrite: bool) -> Result<()> {
 pub fn load(path: &Path) -> Result<(Session, FramePictures, Vec<String>)> {
     let src = crate::formats::read_text(path)?;
     let file = parse(&src).map_err(|e| e.in_file(path))?;
-    build(path, file)
+    build(path, file, Some(&src))
 }
 
-fn build(path: &Path, file: SessionFile) -> Result<(Session, FramePictures, Vec<String>)> {
+/// Loads a session as it currently is, without locking it: the file plus the edits of a leftover
+/// journal (of a run still open or one that ended without saving), replayed in memory only.
+/// Returns the session, its pictures, warnings, and how many journal edits were included.
+pub fn load_current(path: &Path) -> Result<(Session, FramePictures, Vec<String>, usize)> {
+    let (mut session, pictures, mut warnings) = load(path)?;
+    let (entries, _, damage) = read_journal(&journal_path(path))?;
+    if let Some(d) = damage {
+        warnings.push(format!(
+            "{}: {d}; included the edits before it",
+            journal_path(path).display()
+        ));
+    }
+    let n = entries.len();
+    for e in entries {
+        replay(&mut session, e);
+    }
+    Ok((session, pictures, warnings, n))
+}
+
+fn replay(session: &mut Session, e: Entry) {
+    match e {
+        Entry::Apply { edit } => {
+            session.apply(edit);
+        }
+        Entry::Undo { edit } => {
+            if session.peek_undo().map(Edit::inverse).as_ref() == Some(&edit) {
+                session.undo();
+            } else {
+                session.apply(edit);
+            }
+        }
+        Entry::Redo { edit } => {
+            if session.peek_redo() == Some(&edit) {
+                session.redo();
+            } else {
+                session.apply(edit);
+            }
+        }
+    }
+}
+
+fn build(
+    path: &Path,
+    file: SessionFile,
+    src: Option<&str>,
+) -> Result<(Session, FramePictures, Vec<String>)> {
     let mut warnings = Vec::new();
-    let skeleton = load_session_skeleton(path, &file)?;
+    let skeleton = load_session_skeleton(path, &file, src)?;
     let pictures = match resolve(&base_dir(path), &file.source) {
         Ok(p) => p,
         Err(e) => {
@@ -333,7 +380,7 @@ impl SessionStore {
             dirty_since: None,
         };
         for e in entries {
-            store.replay(e);
+            replay(&mut store.session, e);
             report.replayed += 1;
         }
         if report.replayed > 0 {
@@ -359,7 +406,7 @@ impl SessionStore {
         parse(&text).map_err(|e| e.in_file(path))?;
         let mut warnings = Vec::new();
         let lock = Lock::acquire(path, &mut warnings)?;
-        build(path, file.clone())?;
+        build(path, file.clone(), None)?;
         if journal_path(path).exists() {
             return Err(InputError::new(format!(
                 "a journal {} from an earlier session of that name is in the way; move it away first",
@@ -372,28 +419,6 @@ impl SessionStore {
         drop(lock);
         let (store, _) = SessionStore::open(path)?;
         Ok(store)
-    }
-
-    fn replay(&mut self, e: Entry) {
-        match e {
-            Entry::Apply { edit } => {
-                self.session.apply(edit);
-            }
-            Entry::Undo { edit } => {
-                if self.session.peek_undo().map(Edit::inverse).as_ref() == Some(&edit) {
-                    self.session.undo();
-                } else {
-                    self.session.apply(edit);
-                }
-            }
-            Entry::Redo { edit } => {
-                if self.session.peek_redo() == Some(&edit) {
-                    self.session.redo();
-                } else {
-                    self.session.apply(edit);
-                }
-            }
-        }
     }
 
     fn append(&mut self, e: &Entry) -> Result<()> {
@@ -418,6 +443,8 @@ impl SessionStore {
         if edit.is_noop() {
             return Ok(false);
         }
+        edit.check()
+            .map_err(|m| InputError::new(format!("edit refused: {m}")).in_file(&self.path))?;
         self.append(&Entry::Apply { edit: edit.clone() })?;
         self.session.apply(edit);
         self.touched();
@@ -448,7 +475,15 @@ impl SessionStore {
 
     /// Rewrites the session file atomically, then clears the journal.
     pub fn save(&mut self) -> Result<()> {
-        write_atomic(&self.path, to_yaml(&self.session.file).as_bytes(), false)?;
+        let text = to_yaml(&self.session.file);
+        // Never write a file that would not open again.
+        parse(&text).map_err(|e| {
+            Error::Other(format!(
+                "{}: not saved: the session would not read back ({e}); the edits are safe in the journal",
+                self.path.display()
+            ))
+        })?;
+        write_atomic(&self.path, text.as_bytes(), false)?;
         // A crash between the rename and this leaves a journal whose edits are already in the
         // file: replaying them sets the same values again (edits set values, they do not add).
         self.journal
@@ -666,6 +701,60 @@ mod tests {
         let (_s, rep) = SessionStore::open(&path).unwrap();
         assert_eq!(rep.replayed, 1);
         assert!(rep.warnings.iter().any(|w| w.contains("damaged")));
+    }
+
+    #[test]
+    fn a_crash_between_the_rename_and_clearing_the_journal_is_harmless() {
+        let d = tempfile::tempdir().unwrap();
+        let path = d.path().join("shot.yaml");
+        let mut s = new_store(d.path());
+        for (i, j) in ["Hips", "Spine", "Hips"].iter().enumerate() {
+            let e = s
+                .session
+                .file
+                .edit_joint(i, j, Some(JointMark::at(i as f64, 1.0)));
+            s.apply(e).unwrap();
+        }
+        s.undo().unwrap();
+        let e = s.session.file.edit_key(7, true);
+        s.apply(e).unwrap();
+        let journal = std::fs::read(journal_path(&path)).unwrap();
+        s.save().unwrap();
+        let expect = s.session.file.clone();
+        std::mem::forget(s);
+        std::fs::remove_file(lock_path(&path)).unwrap();
+        // The journal of edits already saved is still there.
+        std::fs::write(journal_path(&path), journal).unwrap();
+        let (s, rep) = SessionStore::open(&path).unwrap();
+        assert_eq!(rep.replayed, 5);
+        assert_eq!(s.session.file, expect);
+    }
+
+    #[test]
+    fn edits_with_values_that_cannot_be_stored_are_refused() {
+        let d = tempfile::tempdir().unwrap();
+        let mut s = new_store(d.path());
+        let e = s
+            .session
+            .file
+            .edit_joint(0, "Hips", Some(JointMark::at(f64::NAN, 1.0)));
+        assert!(s.apply(e).is_err());
+        let e = s.session.file.edit_global_scale(Some(-1.0));
+        assert!(s.apply(e).is_err());
+        assert!(!s.is_dirty());
+        // A mark without a position is stored as occluded, so it reads back.
+        let e = s.session.file.edit_joint(
+            0,
+            "Hips",
+            Some(JointMark {
+                at: None,
+                depth: Some((crate::solve::Depth::Near, crate::session::BitSource::User)),
+                occluded: false,
+            }),
+        );
+        s.apply(e).unwrap();
+        s.save().unwrap();
+        assert!(s.session.file.mark(0, "Hips").unwrap().occluded);
     }
 
     #[test]
