@@ -23,6 +23,8 @@ struct Shared {
     order: VecDeque<PathBuf>,
     failed: HashMap<PathBuf, String>,
     wanted: VecDeque<PathBuf>,
+    /// Being decoded now.
+    busy: Option<PathBuf>,
     stop: bool,
     /// Bumped when a picture arrives (the UI redraws).
     arrivals: u64,
@@ -92,6 +94,7 @@ impl Images {
                             if g.cache.contains_key(&p) || g.failed.contains_key(&p) {
                                 continue;
                             }
+                            g.busy = Some(p.clone());
                             break p;
                         }
                         g = match cv.wait(g) {
@@ -103,6 +106,7 @@ impl Images {
                 let r = decode(&path);
                 let (m, _) = &*s2;
                 let Ok(mut g) = m.lock() else { return };
+                g.busy = None;
                 match r {
                     Ok(img) => g.insert(path, Arc::new(img)),
                     Err(e) => {
@@ -164,8 +168,23 @@ impl Images {
         }
         let (m, cv) = &*self.shared;
         if let Ok(mut g) = m.lock() {
-            g.wanted = paths.into_iter().collect();
-            cv.notify_all();
+            // Only what is not there yet; the worker is woken only when that changes (waking it
+            // on every keystroke costs the UI thread a scheduler slice on a busy machine).
+            let missing: VecDeque<PathBuf> = paths
+                .into_iter()
+                .filter(|p| {
+                    !g.cache.contains_key(p)
+                        && !g.failed.contains_key(p)
+                        && g.busy.as_ref() != Some(p)
+                })
+                .collect();
+            if missing != g.wanted {
+                let wake = !missing.is_empty();
+                g.wanted = missing;
+                if wake {
+                    cv.notify_all();
+                }
+            }
         }
     }
 
