@@ -77,7 +77,13 @@ pub fn poses(cartoon: &Skeleton) -> Result<Vec<Vec<DVec3>>> {
     Ok((0..DRAWINGS)
         .map(|d| {
             let f = (d * step).min(data.frame_count().saturating_sub(1));
-            retarget_frame(cartoon, &map, &data.world_transforms(f), DMat3::IDENTITY, scale)
+            retarget_frame(
+                cartoon,
+                &map,
+                &data.world_transforms(f),
+                DMat3::IDENTITY,
+                scale,
+            )
         })
         .collect())
 }
@@ -117,7 +123,6 @@ pub fn prepare(dir: &Path, fresh: bool) -> Result<PathBuf> {
     let refs: Vec<&[Option<DVec3>]> = opt.iter().map(|p| p.as_slice()).collect();
     let size = DVec2::new(WIDTH as f64, HEIGHT as f64);
     let view = View::fit(&figure, &refs, DRAWN_FROM, size, 40.0);
-    eprintln!("demo ppu {}", view.viewport.pixels_per_unit);
     let style = Style::for_size(WIDTH, HEIGHT);
     for (d, pose) in refs.iter().enumerate() {
         let pm = render_pose(&figure, pose, &view, &style, WIDTH, HEIGHT)
@@ -146,9 +151,10 @@ pub fn prepare(dir: &Path, fresh: bool) -> Result<PathBuf> {
             let uv = view.viewport.to_pixel(q[j]);
             // Clicks to a tenth of a pixel, as a careful animator would place them.
             let r = |x: f64| (x * 10.0).round() / 10.0;
-            let depth = joint.parent.filter(|_| with_bits).map(|p| {
-                (Depth::from_dz(q[j].z - q[p].z), BitSource::User)
-            });
+            let depth = joint
+                .parent
+                .filter(|_| with_bits)
+                .map(|p| (Depth::from_dz(q[j].z - q[p].z), BitSource::User));
             ann.joints.insert(
                 joint.name.clone(),
                 JointMark {
@@ -197,7 +203,6 @@ mod tests {
             .map(|&p| DRAWN_FROM.view(p))
             .collect();
         let got = &solved.solution.poses[0].joints;
-        eprintln!("scales {:?} est {:?} bits {:?}", solved.scales, solved.estimate, &solved.solution.bits[0]);
         let root = got[0].unwrap();
         let span = cartoon.rest_span();
         for j in 0..cartoon.len() {

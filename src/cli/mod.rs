@@ -1,10 +1,12 @@
 //! The command line (clap). Each subcommand lives in its own module; this one parses and
 //! dispatches. Exit codes: 0 success, 2 bad input or usage, 1 anything else.
 
+mod annotate_cmd;
+mod bench_accuracy_cmd;
+mod demo_cmd;
 mod export_cmd;
 mod render_cmd;
 mod session_cmd;
-mod bench_accuracy_cmd;
 mod skeleton_cmd;
 mod solve_cmd;
 mod synth_cmd;
@@ -43,12 +45,20 @@ pub enum Command {
     /// Make an annotation session from 2D joints (celcap-keypoints/1, COCO, OpenPose,
     /// AnimatedDrawings char_cfg.yaml).
     Import(session_cmd::ImportArgs),
+    /// The terminal UI on a bundled, partly annotated demo shot (a working copy in your data dir).
+    Demo(demo_cmd::DemoArgs),
     /// List, show and check skeleton plugins.
     #[command(subcommand)]
     Skeleton(skeleton_cmd::SkeletonCmd),
     /// Accuracy benchmark of the default solve on real motions (see docs/accuracy.md).
     #[command(hide = true)]
     BenchAccuracy(bench_accuracy_cmd::BenchAccuracyArgs),
+    /// Annotate a session in the terminal: place joints, near/far, root depth, scales, 3D preview.
+    Annotate(annotate_cmd::AnnotateArgs),
+    /// List the annotate keys (merged with the user's key file).
+    Keymap(annotate_cmd::KeymapArgs),
+    /// Speed figures of the terminal UI (docs/performance.md).
+    BenchTui(annotate_cmd::BenchTuiArgs),
 }
 
 /// Parses the arguments and runs the command.
@@ -75,8 +85,12 @@ where
         Command::Solve(a) => solve_cmd::run(&a),
         Command::Skeleton(c) => skeleton_cmd::run(&c),
         Command::Synth(a) => synth_cmd::run(&a),
+        Command::Demo(a) => demo_cmd::run(&a),
         Command::Export(a) => export_cmd::run(&a),
         Command::Render(a) => render_cmd::run(&a),
+        Command::Annotate(a) => annotate_cmd::run(&a),
+        Command::Keymap(a) => annotate_cmd::keymap(&a),
+        Command::BenchTui(a) => annotate_cmd::bench(&a),
         Command::New(a) => session_cmd::run_new(&a),
         Command::Import(a) => session_cmd::run_import(&a),
         Command::BenchAccuracy(a) => bench_accuracy_cmd::run(&a),
@@ -141,7 +155,9 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     // Not a regular file (a terminal, /dev/null, a pipe): write into it; never rename over it.
     if let Ok(meta) = std::fs::metadata(path) {
         if meta.is_dir() {
-            return Err(InputError::new("is a folder, not a file").in_file(path).into());
+            return Err(InputError::new("is a folder, not a file")
+                .in_file(path)
+                .into());
         }
         if !meta.is_file() {
             return std::fs::OpenOptions::new()
