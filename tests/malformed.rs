@@ -14,6 +14,9 @@ fn command_for(kind: &str, out: &Path) -> Option<Vec<String>> {
         "skeleton" => v(&["skeleton", "check"]),
         "keypoints" => v(&["solve", "--skeleton", "human", "-o", &out]),
         "bvh" => v(&["synth", "-o", &out]),
+        "session" => v(&["solve", "-o", &out]),
+        "import" => v(&["import", "--skeleton", "human", "-o", &out]),
+        "gltf" => v(&["skeleton", "check"]),
         _ => None,
     }
 }
