@@ -35,6 +35,20 @@ impl FramePose {
 
 /// Relative excess below which a negative radicand is rounding, not a problem worth reporting.
 const CLAMP_REPORT_FRAC: f64 = 1e-6;
+/// Excess in pixels below which a clamp is sub-click precision, not a problem worth reporting.
+const CLAMP_REPORT_PX: f64 = 0.05;
+
+/// The report of a bone of length `r` drawn `d` units long (plane units, at `bppu` pixels per
+/// unit), when it is drawn too long by more than rounding and sub-click precision.
+pub fn clamp_report(joint: usize, r: f64, d: f64, bppu: f64) -> Option<Clamp> {
+    let frac = bone_depth(r, d).1?;
+    let excess_px = (d - r) * bppu;
+    (frac > CLAMP_REPORT_FRAC && excess_px >= CLAMP_REPORT_PX).then_some(Clamp {
+        joint,
+        excess_px,
+        excess_frac: if frac.is_finite() { frac } else { 1e9 },
+    })
+}
 
 /// Depth magnitude |dz| of a bone of length `r` whose end is `d` units from its start in the
 /// image plane: sqrt(r^2 - d^2), clamped at 0. Returns the magnitude and, when clamped, the
@@ -94,17 +108,8 @@ pub fn solve_frame(
                 let delta = pixel_delta_to_plane(uv - puv, bppu);
                 let r = skeleton.bone_length(j);
                 let d = delta.length();
-                let (dz, clamp) = bone_depth(r, d);
-                if let Some(frac) = clamp {
-                    if frac > CLAMP_REPORT_FRAC {
-                        let frac = if frac.is_finite() { frac } else { 1e9 };
-                        pose.clamped.push(Clamp {
-                            joint: j,
-                            excess_px: (d - r) * bppu,
-                            excess_frac: frac,
-                        });
-                    }
-                }
+                let (dz, _) = bone_depth(r, d);
+                pose.clamped.extend(clamp_report(j, r, d, bppu));
                 let sign = bits.get(j).copied().unwrap_or(Depth::Near).sign();
                 pose.joints[j] = Some(pp + DVec3::new(delta.x, delta.y, sign * dz));
             }

@@ -20,15 +20,12 @@
 
 use glam::{DVec2, DVec3};
 
-use super::frame::{bone_depth, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
+use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
 use super::infer::infer_signs_on;
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair, smooth_series};
 use super::Depth;
 use crate::skeleton::Skeleton;
-
-/// Relative excess below which a negative radicand is rounding (as in [`solve_frame`]).
-const CLAMP_REPORT_FRAC: f64 = 1e-6;
 
 /// Default multiplier of the 2D smoothing strength (tuned on the accuracy benchmark).
 pub const DEFAULT_XY_GAIN: f64 = 0.3;
@@ -456,17 +453,8 @@ fn solve_bone(
             let f = s + k;
             let bp = bppu(f);
             let dl = d.length() / bp;
-            if let (_, Some(frac)) = bone_depth(r, dl) {
-                if frac > CLAMP_REPORT_FRAC {
-                    out.clamps.push((
-                        f,
-                        Clamp {
-                            joint: j,
-                            excess_px: (dl - r) * bp,
-                            excess_frac: if frac.is_finite() { frac } else { 1e9 },
-                        },
-                    ));
-                }
+            if let Some(c) = clamp_report(j, r, dl, bp) {
+                out.clamps.push((f, c));
             }
         }
         let xs: Vec<f64> = raw.iter().map(|d| d.x).collect();
