@@ -80,29 +80,61 @@ pub fn parse(src: &str, id: &str) -> Result<BvhData, InputError> {
             "not a valid BVH file: HIERARCHY appears twice",
         ));
     }
+    // Checks bvh_anim does not make: it sizes buffers from these counts, and an allocation
+    // failure aborts the process (no panic to catch).
+    let mut frames_declared: Option<(usize, usize)> = None;
     for (i, line) in src.lines().enumerate() {
         let mut toks = line.split_whitespace();
-        if toks.next() == Some("CHANNELS") {
-            let declared = toks.next().and_then(|n| n.parse::<usize>().ok());
-            let listed = toks.count();
-            if declared != Some(listed) {
-                return Err(InputError::new(format!(
-                    "not a valid BVH file: CHANNELS declares {} but lists {listed}",
-                    declared.map_or("no count".to_string(), |d| d.to_string())
-                ))
-                .at(Some(i + 1), None));
+        match toks.next() {
+            Some("CHANNELS") => {
+                let declared = toks.next().and_then(|n| n.parse::<usize>().ok());
+                let listed = toks.count();
+                if declared != Some(listed) || listed > 6 {
+                    return Err(InputError::new(format!(
+                        "not a valid BVH file: CHANNELS declares {} but lists {listed} (at most 6)",
+                        declared.map_or("no count".to_string(), |d| d.to_string())
+                    ))
+                    .at(Some(i + 1), None));
+                }
             }
-        }
-        if i > 0 && line.trim_start().starts_with("MOTION") {
-            break;
+            Some(t) if t.starts_with("Frames:") && frames_declared.is_none() => {
+                let n = t
+                    .strip_prefix("Frames:")
+                    .filter(|r| !r.is_empty())
+                    .or_else(|| toks.next())
+                    .and_then(|n| n.parse::<usize>().ok())
+                    .unwrap_or(0);
+                frames_declared = Some((n, i));
+            }
+            _ => {}
         }
     }
-    let (bvh, motion_error) = match parse_raw(src) {
-        Ok(b) => (b, None),
-        Err(full) => match parse_raw(&hierarchy_only(src)) {
-            Ok(b) => (b, Some(full.to_string())),
-            Err(_) => return Err(full),
-        },
+    let rows = |from: usize| {
+        src.lines()
+            .skip(from + 1)
+            .filter(|l| !l.trim().is_empty())
+            .count()
+    };
+    let motion_too_long = frames_declared.is_some_and(|(n, at)| n > rows(at));
+    let (bvh, motion_error) = if motion_too_long {
+        let (n, at) = frames_declared.unwrap_or_default();
+        let b = parse_raw(&hierarchy_only(src))?;
+        (
+            b,
+            Some(format!(
+                "line {}: declares {n} frames but has {} lines of motion",
+                at + 1,
+                rows(at).saturating_sub(1)
+            )),
+        )
+    } else {
+        match parse_raw(src) {
+            Ok(b) => (b, None),
+            Err(full) => match parse_raw(&hierarchy_only(src)) {
+                Ok(b) => (b, Some(full.to_string())),
+                Err(_) => return Err(full),
+            },
+        }
     };
     from_bvh(&bvh, id, motion_error)
 }
