@@ -34,13 +34,13 @@ fn edit_for(i: usize, f: &SessionFile) -> Edit {
                     1 => Some((Depth::Near, BitSource::User)),
                     _ => Some((Depth::Far, BitSource::Proposed)),
                 },
-                occluded: i % 4 == 0,
+                occluded: i.is_multiple_of(4),
             }),
         ),
         5 => f.edit_joint(frame, joint, None),
         6 => f.edit_segment_scale("legs", Some(1.0 + i as f64 / 7.0)),
         7 => f.edit_global_scale(Some(100.0 + i as f64 / 3.0)),
-        _ => f.edit_interpolation(if i % 2 == 0 {
+        _ => f.edit_interpolation(if i.is_multiple_of(2) {
             Interpolation::Linear
         } else {
             Interpolation::Spline

@@ -218,7 +218,7 @@ fn segment_scales_step_and_reset() {
         .scale
         .segments
         .get(&seg)
-        .map_or(true, |s| s.user.is_none()));
+        .is_none_or(|s| s.user.is_none()));
 }
 
 #[test]

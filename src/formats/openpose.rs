@@ -114,7 +114,7 @@ pub fn parse_frame(src: &str) -> Result<ParsedFrame, InputError> {
             total += c;
             pts.insert(names[k].to_string(), Point2::visible(x, y));
         }
-        if best.as_ref().map_or(true, |b| total > b.0) {
+        if best.as_ref().is_none_or(|b| total > b.0) {
             best = Some((total, pts, kind));
         }
     }

@@ -156,7 +156,7 @@ fn validate(f: &SessionFile, src: &str) -> Result<(), InputError> {
             );
         }
     }
-    let positive = |v: Option<f64>| v.map_or(true, |x| x.is_finite() && x > 0.0);
+    let positive = |v: Option<f64>| v.is_none_or(|x| x.is_finite() && x > 0.0);
     if !positive(f.scale.estimated) || !positive(f.scale.pixels_per_unit) {
         return bad(
             "scale: pixels per unit must be positive numbers".into(),

@@ -669,7 +669,7 @@ impl App {
             .file
             .frames
             .get(&src)
-            .map_or(true, |a| a.joints.is_empty())
+            .is_none_or(|a| a.joints.is_empty())
         {
             self.status = format!("frame {src} has no joints to copy");
             return;
