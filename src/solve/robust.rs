@@ -9,7 +9,7 @@
 
 use glam::DVec2;
 
-use super::scale::{choose_candidate, scale_candidates_from_triple};
+use super::scale::{choose_candidate, median, scale_candidates_from_triple};
 use super::smooth::smooth_pair;
 use super::temporal::{strength, variance_ratio};
 use super::{FrameObs, Scales};
@@ -21,19 +21,6 @@ fn click(obs: &FrameObs, j: usize) -> Option<DVec2> {
         .copied()
         .flatten()
         .filter(|p| p.is_finite())
-}
-
-fn median(v: &mut [f64]) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    Some(if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    })
 }
 
 /// How many standard deviations of the remaining noise the largest smoothed length is lowered by.

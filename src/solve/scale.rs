@@ -109,7 +109,8 @@ pub struct ScaleEstimate {
     pub segments: Vec<f64>,
 }
 
-fn median(v: &mut [f64]) -> Option<f64> {
+/// The median (sorts `v`); `None` when empty.
+pub(crate) fn median(v: &mut [f64]) -> Option<f64> {
     if v.is_empty() {
         return None;
     }
