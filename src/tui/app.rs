@@ -221,6 +221,14 @@ impl App {
             .unwrap_or_default()
     }
 
+    /// The bones clamped on the current frame (drawn longer than their scaled 3D length).
+    pub fn frame_clamps(&self) -> &[crate::solve::Clamp] {
+        self.solved
+            .as_ref()
+            .and_then(|x| x.solution.poses.get(self.frame))
+            .map_or(&[], |p| p.clamped.as_slice())
+    }
+
     /// The mark of a joint on the current frame.
     pub fn mark_of(&self, joint: usize) -> Option<JointMark> {
         let s = self.session();

@@ -133,12 +133,7 @@ fn draw_overlay(buf: &mut Buffer, app: &App, vp: super::app::Viewport) {
     let s = app.session();
     let sk = &s.skeleton;
     let r = vp.region;
-    let clamped: Vec<usize> = app
-        .solved
-        .as_ref()
-        .and_then(|x| x.solution.poses.get(app.frame))
-        .map(|p| p.clamped.iter().map(|c| c.joint).collect())
-        .unwrap_or_default();
+    let clamped: Vec<usize> = app.frame_clamps().iter().map(|c| c.joint).collect();
     let mut lines = Vec::new();
     for j in sk.bones() {
         let Some(p) = sk.parent(j) else { continue };
@@ -294,12 +289,7 @@ fn joint_lines(app: &App, height: usize) -> Vec<Line<'static>> {
     } else {
         (0..sk.len()).collect()
     };
-    let clamps = app
-        .solved
-        .as_ref()
-        .and_then(|x| x.solution.poses.get(app.frame))
-        .map(|p| p.clamped.clone())
-        .unwrap_or_default();
+    let clamps = app.frame_clamps().to_vec();
     let unplaced = order.iter().filter(|&&j| app.mark_of(j).is_none()).count();
     let mut out = vec![Line::from(Span::styled(
         if unplaced == 0 {
@@ -383,12 +373,7 @@ fn scale_lines(app: &App) -> Vec<Line<'static>> {
         ),
         Style::default().fg(DIM),
     ))];
-    let clamps = app
-        .solved
-        .as_ref()
-        .and_then(|x| x.solution.poses.get(app.frame))
-        .map(|p| p.clamped.clone())
-        .unwrap_or_default();
+    let clamps = app.frame_clamps().to_vec();
     for row in 0..=sk.segments.len() {
         let (e, u, used) = app.scale_values(row);
         let (name, prec) = if row == 0 {
