@@ -179,6 +179,44 @@ pub fn run_one(
             }
         }
     }
+    if let Ok(d) = std::env::var("CELCAP_EXP_DUMP") {
+        let v: Vec<&str> = d.split(':').collect();
+        if skel.joints.iter().any(|j| j.name == v[1]) && v[0].parse::<f64>().ok() == Some(yaw) {
+            let j = skel.joints.iter().position(|j| j.name == v[1]).unwrap();
+            let p = skel.joints[j].parent.unwrap();
+            let r = skel.bone_length(j);
+            let mut line = String::new();
+            for (f, w) in worlds.iter().enumerate() {
+                let z = (to_view(&view, w[j]).z - to_view(&view, w[p]).z) / r;
+                let ok = truth_bits[f][j] == solved.solution.bits[f].get(j).copied();
+                line.push_str(&format!("{}{:+.2} ", if ok { "" } else { "*" }, z));
+                if f % 20 == 19 { line.push('\n'); }
+            }
+            eprintln!("{}\n{line}", skel.len());
+        }
+    }
+    if std::env::var("CELCAP_EXP_BONES").is_ok() {
+        let nj = skel.len();
+        let mut contrib = vec![0.0; nj];
+        let mut wrongs = vec![0usize; nj];
+        let mut tot = 0usize;
+        for (f, w) in worlds.iter().enumerate() {
+            let truth: Vec<DVec3> = w.iter().map(|&p| to_view(&view, p)).collect();
+            for j in 1..nj {
+                tot += 1;
+                let p = skel.joints[j].parent.unwrap();
+                if truth_bits[f][j] != solved.solution.bits[f].get(j).copied() {
+                    let desc = (0..nj).filter(|&k| skel.is_descendant(k, j)).count();
+                    contrib[j] += 2.0 * (truth[j].z - truth[p].z).abs() / span * 1700.0 * desc as f64;
+                    wrongs[j] += 1;
+                }
+            }
+        }
+        let mut order: Vec<usize> = (1..nj).collect();
+        order.sort_by(|&a, &b| contrib[b].total_cmp(&contrib[a]));
+        let s: Vec<String> = order.iter().take(8).map(|&j| format!("{}:{:.1}mm/{}f", skel.joints[j].name, contrib[j] / tot as f64, wrongs[j])).collect();
+        eprintln!("    yaw {yaw}: {}", s.join(" "));
+    }
     out
 }
 

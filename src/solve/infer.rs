@@ -1,22 +1,20 @@
-//! Near/far inference over time: for one bone and a run of consecutive frames, the sign of its
-//! depth in every frame, chosen by dynamic programming so that the bone's 3D motion is as smooth
-//! as possible (least squared 3D acceleration of the bone vector), with the bits the user set as
-//! hard constraints and optional per-frame preferences (joint-limit priors, continuity with an
-//! earlier run).
+//! Near/far inference over time: for one bone (or a rigid group of bones that mirror together)
+//! and a run of consecutive frames, the sign of its depth in every frame, chosen by dynamic
+//! programming so that the 3D motion is as smooth as possible, with the bits the user set as
+//! hard constraints and optional per-frame preferences (continuity with an earlier run).
 //!
-//! The drawn (image-plane) part of the bone is the same for both choices, so only the depth
-//! enters the cost: with `z_f = s_f * a_f` (a_f >= 0 the depth magnitude, s_f = +-1) the cost is
-//! `sum_f (z_{f-1} - 2 z_f + z_{f+1})^2 + mu sum_f (z_f - z_{f-1})^2 + sum_f u_f(s_f)`.
-//! A bone crossing the image plane changes sign (its depth keeps a straight course through 0),
-//! a bone touching it and coming back keeps it: the acceleration tells them apart where a
-//! frame-to-frame "closest to the previous frame" rule cannot.
+//! The drawn (image-plane) part of a bone is the same for both choices, so only the depth enters
+//! the cost: with `z_f = s_f * a_f` (a_f >= 0 the depth magnitude, s_f = +-1) the cost is a sum of
+//! squared finite differences of z. The default is the third difference (jerk): a bone crossing
+//! the picture plane keeps a smooth course through 0, and a bone touching it and coming back
+//! follows a smooth parabola; both cost no jerk when read the right way, while the mirrored
+//! readings have a kink (a touch read as a crossing) or a jump of curvature (a crossing read as
+//! a touch). A cost on acceleration alone cannot see the second case: a parabola and its
+//! mirrored continuation have the same squared acceleration, so it prefers crossings at every
+//! near touch (measured: 58 mm against 35 mm with jerk on the accuracy benchmark, exact clicks,
+//! first-frame bits).
 
 use super::Depth;
-
-/// Weight of the velocity term relative to the acceleration term: it breaks ties (two-frame
-/// runs) and prefers fewer crossings where the acceleration cannot tell (noisy depths near the
-/// picture plane). Tuned on the accuracy benchmark (0.05 .. 10 tried: larger helps a little with 1 px noise, hurts on exact clicks and makes clean fast crossings fail).
-pub const VELOCITY_WEIGHT: f64 = 0.05;
 
 const DEPTHS: [Depth; 2] = [Depth::Near, Depth::Far];
 
@@ -24,96 +22,149 @@ const DEPTHS: [Depth; 2] = [Depth::Near, Depth::Far];
 /// bone's depth at frame f (bone units), `fixed[f]` the user's bit (a hard constraint) and
 /// `prior[f]` an extra cost for choosing near / far at that frame (`[0, 0]` for none).
 pub fn infer_signs(depth_abs: &[f64], fixed: &[Option<Depth>], prior: &[[f64; 2]]) -> Vec<Depth> {
-    infer_signs_on(depth_abs, None, 1.0, fixed, prior)
+    infer_signs_stacked(depth_abs, 1, None, 1.0, OrderWeights::JERK, fixed, prior)
 }
 
-/// As [`infer_signs`], with the cost shared between the bone's own acceleration (weight
-/// `own`) and that of its end joint (weight `1 - own`), whose depth is `base[f]` (the parent
-/// joint's, relative to the root) plus the bone's.
-pub fn infer_signs_on(
-    depth_abs: &[f64],
+/// Costs of the higher-order inference: weights of the squared velocity, acceleration and jerk
+/// (third difference) of the depth.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct OrderWeights {
+    pub vel: f64,
+    pub acc: f64,
+    pub jerk: f64,
+}
+
+impl OrderWeights {
+    /// The default: jerk only.
+    pub const JERK: OrderWeights = OrderWeights {
+        vel: 0.0,
+        acc: 0.0,
+        jerk: 1.0,
+    };
+}
+
+/// The inference for `dim` depths that flip together (a rigid group: the sign of frame f
+/// multiplies the whole vector `z[f * dim..(f + 1) * dim]`). With `base` (per frame and
+/// component, the parent joint's depth relative to the root), the cost is shared between the
+/// depths' own differences (weight `own`) and those of their end joints (`base + z`, weight
+/// `1 - own`). A state holds the last three signs.
+pub fn infer_signs_stacked(
+    z: &[f64],
+    dim: usize,
     base: Option<&[f64]>,
     own: f64,
+    wts: OrderWeights,
     fixed: &[Option<Depth>],
     prior: &[[f64; 2]],
 ) -> Vec<Depth> {
-    let n = depth_abs.len();
+    let n = if dim == 0 { 0 } else { z.len() / dim };
     let joint_w = if base.is_some() { 1.0 - own } else { 0.0 };
     let own_w = if base.is_some() { own } else { 1.0 };
+    let un = |f: usize, s: usize| -> f64 {
+        let p = prior.get(f).copied().unwrap_or([0.0; 2]);
+        match fixed.get(f).copied().flatten() {
+            Some(Depth::Near) if s == 1 => f64::INFINITY,
+            Some(Depth::Far) if s == 0 => f64::INFINITY,
+            _ => p[s],
+        }
+    };
+    const VEL: [f64; 2] = [-1.0, 1.0];
+    const ACC: [f64; 3] = [1.0, -2.0, 1.0];
+    const JERK: [f64; 4] = [-1.0, 3.0, -3.0, 1.0];
+    // Cost of the differences ending at frame `last`, the signs of the k frames up to it in s.
+    let term = |last: usize, s: &[usize]| -> f64 {
+        let k = s.len();
+        let first = last + 1 - k;
+        let mut c = 0.0;
+        for d in 0..dim {
+            let zz = |i: usize| {
+                let v = z[(first + i) * dim + d];
+                if s[i] == 0 {
+                    v
+                } else {
+                    -v
+                }
+            };
+            let bb = |i: usize| base.map_or(0.0, |b| b[(first + i) * dim + d]);
+            let mut add = |w: f64, co: &[f64]| {
+                if w == 0.0 || k < co.len() {
+                    return;
+                }
+                let o = k - co.len();
+                let (mut a, mut ab) = (0.0, 0.0);
+                for (i, c) in co.iter().enumerate() {
+                    a += c * zz(o + i);
+                    ab += c * bb(o + i);
+                }
+                c += w * (own_w * a * a + joint_w * (a + ab) * (a + ab));
+            };
+            add(wts.vel, &VEL);
+            add(wts.acc, &ACC);
+            add(wts.jerk, &JERK);
+        }
+        c
+    };
     if n == 0 {
         return Vec::new();
     }
-    // Per frame: the two candidate depths and their unary costs.
-    let zc: Vec<[f64; 2]> = depth_abs.iter().map(|&a| [a, -a]).collect();
-    let un: Vec<[f64; 2]> = (0..n)
-        .map(|f| {
-            let p = prior.get(f).copied().unwrap_or([0.0; 2]);
-            match fixed.get(f).copied().flatten() {
-                Some(Depth::Near) => [p[0], f64::INFINITY],
-                Some(Depth::Far) => [f64::INFINITY, p[1]],
-                None => p,
+    if n <= 3 {
+        let mut best = (f64::INFINITY, 0usize);
+        for m in 0..(1usize << n) {
+            let s: Vec<usize> = (0..n).map(|i| (m >> i) & 1).collect();
+            let mut c = 0.0;
+            for f in 0..n {
+                c += un(f, s[f]) + term(f, &s[..=f]);
             }
-        })
-        .collect();
-    if n == 1 {
-        let s = if un[0][1] < un[0][0] { 1 } else { 0 };
-        return vec![DEPTHS[s]];
-    }
-    // cost[a][b]: best cost of frames 0..=f with s_{f-1} = a, s_f = b.
-    let mut cost = [[0.0f64; 2]; 2];
-    for (a, row) in cost.iter_mut().enumerate() {
-        for (b, c) in row.iter_mut().enumerate() {
-            let v = zc[1][b] - zc[0][a];
-            *c = un[0][a] + un[1][b] + VELOCITY_WEIGHT * v * v;
+            if c < best.0 {
+                best = (c, m);
+            }
         }
+        return (0..n).map(|i| DEPTHS[(best.1 >> i) & 1]).collect();
     }
-    // back[f][a][b]: the best s_{f-2} for state (s_{f-1} = a, s_f = b) at frame f.
-    let mut back: Vec<[[u8; 2]; 2]> = vec![[[0; 2]; 2]; n];
-    for f in 2..n {
-        let bd = base.map_or(0.0, |b| b[f - 2] - 2.0 * b[f - 1] + b[f]);
-        let (z0, z1, z2) = (zc[f - 2], zc[f - 1], zc[f]);
-        let mut next = [[f64::INFINITY; 2]; 2];
-        let mut bk = [[0u8; 2]; 2];
-        for a in 0..2 {
-            for b in 0..2 {
-                let ub = un[f][b];
-                if ub == f64::INFINITY {
+    // state = s_{f-2} | s_{f-1} << 1 | s_f << 2, at f = 2 first.
+    let mut cost = [f64::INFINITY; 8];
+    for (m, c) in cost.iter_mut().enumerate() {
+        let s = [m & 1, (m >> 1) & 1, (m >> 2) & 1];
+        *c = un(0, s[0]) + un(1, s[1]) + un(2, s[2]) + term(1, &s[..2]) + term(2, &s);
+    }
+    let mut back: Vec<[u8; 8]> = vec![[0; 8]; n];
+    for f in 3..n {
+        let mut next = [f64::INFINITY; 8];
+        let mut bk = [0u8; 8];
+        for m in 0..8 {
+            let (s1, s2, s3) = (m & 1, (m >> 1) & 1, (m >> 2) & 1);
+            let u = un(f, s3);
+            if u == f64::INFINITY {
+                continue;
+            }
+            for s0 in 0..2 {
+                let prev = s0 | s1 << 1 | s2 << 2;
+                let c = cost[prev];
+                if c == f64::INFINITY {
                     continue;
                 }
-                let mid = z2[b] - 2.0 * z1[a];
-                let o0 = z0[0] + mid;
-                let o1 = z0[1] + mid;
-                let c0 = cost[0][a] + own_w * o0 * o0 + joint_w * (o0 + bd) * (o0 + bd);
-                let c1 = cost[1][a] + own_w * o1 * o1 + joint_w * (o1 + bd) * (o1 + bd);
-                let v = z2[b] - z1[a];
-                let (best, arg) = if c1 < c0 { (c1, 1) } else { (c0, 0) };
-                next[a][b] = best + VELOCITY_WEIGHT * v * v + ub;
-                bk[a][b] = arg;
+                let t = c + u + term(f, &[s0, s1, s2, s3]);
+                if t < next[m] {
+                    next[m] = t;
+                    bk[m] = s0 as u8;
+                }
             }
         }
         back[f] = bk;
         cost = next;
     }
-    let (mut a, mut b) = (0usize, 0usize);
-    let mut best = f64::INFINITY;
-    for (i, row) in cost.iter().enumerate() {
-        for (j, &c) in row.iter().enumerate() {
-            if c < best {
-                best = c;
-                a = i;
-                b = j;
-            }
-        }
-    }
+    let mut m = (0..8)
+        .min_by(|&a, &b| cost[a].total_cmp(&cost[b]))
+        .unwrap_or(0);
     let mut out = vec![Depth::Near; n];
-    out[n - 1] = DEPTHS[b];
-    out[n - 2] = DEPTHS[a];
-    for f in (2..n).rev() {
-        let c = back[f][a][b] as usize;
-        out[f - 2] = DEPTHS[c];
-        b = a;
-        a = c;
+    for f in (3..n).rev() {
+        out[f] = DEPTHS[(m >> 2) & 1];
+        let s0 = back[f][m] as usize;
+        m = s0 | (m & 1) << 1 | ((m >> 1) & 1) << 2;
     }
+    out[2] = DEPTHS[(m >> 2) & 1];
+    out[1] = DEPTHS[(m >> 1) & 1];
+    out[0] = DEPTHS[m & 1];
     out
 }
 
@@ -182,3 +233,4 @@ mod tests {
         assert!(s.iter().all(|&d| d == Depth::Far), "{s:?}");
     }
 }
+

@@ -8,6 +8,7 @@ use super::scale::{estimate_scales, ScaleEstimate};
 use super::shot::{ShotInput, ShotSolution};
 use super::temporal::{
     shot_noise, smoothed_frames, smoothed_tracks, solve_shot_with_tracks, TemporalParams,
+    SCALE_XY_GAIN,
 };
 use super::{FrameObs, Scales};
 use crate::skeleton::Skeleton;
@@ -80,7 +81,8 @@ pub fn solve_observations(
     let params = TemporalParams::new(smoothing);
     let tracks = smoothed_tracks(skeleton, frames, smoothing, params.xy_gain);
     let scales = if smoothing > 0.0 {
-        let (smooth, rest) = smoothed_frames(frames, smoothing, &tracks);
+        let scale_tracks = smoothed_tracks(skeleton, frames, smoothing, SCALE_XY_GAIN);
+        let (smooth, rest) = smoothed_frames(frames, smoothing, &scale_tracks);
         // What the shot says about its scale, robust to the noise (reported even when the user
         // gave one, which wins).
         let per_bone = bone_bounds(skeleton, &smooth, rest);

@@ -10,7 +10,9 @@
 //!    where both its ends are clicked, the depth magnitude follows from the bone length (eq. 3)
 //!    on the smoothed drawing;
 //! 3. the signs are chosen by dynamic programming ([`super::infer`]), the user's bits hard, bones
-//!    root to leaves (the cost includes the end joint's acceleration given the parent's depth);
+//!    root to leaves (the cost includes the end joint's jerk given the parent's depth); bones
+//!    leaving the same joint are rigid with each other and are chosen together
+//!    ([`sibling_hints`]);
 //! 4. the signed depth is smoothed too, each frame weighted by how well the drawing fixes it
 //!    (a bone nearly parallel to the picture has an ill-defined depth: its neighbours decide);
 //! 5. the 3D vector is scaled back to the bone's length.
@@ -21,19 +23,25 @@
 use glam::{DVec2, DVec3};
 
 use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
-use super::infer::infer_signs_on;
+use super::infer::{infer_signs_stacked, OrderWeights};
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair, smooth_series};
 use super::Depth;
 use crate::skeleton::Skeleton;
 
-/// Default multiplier of the 2D smoothing strength (tuned on the accuracy benchmark).
-pub const DEFAULT_XY_GAIN: f64 = 0.3;
+/// Default multiplier of the 2D smoothing strength of the solve (tuned on the accuracy benchmark:
+/// 0.3 gives the best pose with every bit given, 11.47 mm against 11.54 mm at 1 px over three
+/// seeds, but 1.0 makes the near/far inference from the first frame's bits clearly better,
+/// 87.6 mm against 93.5 mm).
+pub const DEFAULT_XY_GAIN: f64 = 1.0;
+/// The 2D smoothing strength the scale estimate works on (stronger smoothing lowers the
+/// drawn lengths' peaks, and the estimate with them: 3.8 % off at 2 px with 1.0, 1.3 % with 0.3).
+pub const SCALE_XY_GAIN: f64 = 0.3;
 /// Default multiplier of the depth smoothing strength.
 pub const DEFAULT_Z_GAIN: f64 = 0.3;
 
-/// Default share of the bone's own acceleration in the near/far cost.
-pub const DEFAULT_OWN_WEIGHT: f64 = 0.5;
+/// Default share of the bone's own depth (against its end joint's) in the near/far cost.
+pub const DEFAULT_OWN_WEIGHT: f64 = 0.7;
 
 /// Tuning of the temporal solve.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -44,8 +52,8 @@ pub struct TemporalParams {
     pub xy_gain: f64,
     /// Multiplies the strength of the depth smoothing.
     pub z_gain: f64,
-    /// In the near/far inference, the share of the bone's own acceleration in the cost (the rest
-    /// is the acceleration of its end joint relative to the root).
+    /// In the near/far inference, the share of the bone's own jerk in the cost (the rest is the
+    /// jerk of its end joint relative to the root).
     pub own_weight: f64,
 }
 
@@ -307,6 +315,7 @@ pub fn solve_shot_with_tracks(
         }
     }
     let zeros = vec![0.0; nf];
+    let hints = sibling_hints(input, tracks);
     let run_group = |g: usize| -> Vec<(usize, BoneOut)> {
         let mut done: Vec<(usize, BoneOut)> = Vec::new();
         for (j, &gj) in group.iter().enumerate().skip(1) {
@@ -322,7 +331,7 @@ pub fn solve_shot_with_tracks(
                     None => &zeros,
                 }
             };
-            let o = solve_bone(input, params, tracks, j, p, parent_z);
+            let o = solve_bone(input, params, tracks, j, p, parent_z, &hints[j]);
             done.push((j, o));
         }
         done
@@ -415,6 +424,7 @@ fn solve_bone(
     j: usize,
     p: usize,
     parent_z: &[f64],
+    hint: &[Option<Depth>],
 ) -> BoneOut {
     let skel = input.skeleton;
     let frames = input.frames;
@@ -481,8 +491,22 @@ fn solve_bone(
             };
         }
         let base: Vec<f64> = (s..e).map(|f| parent_z[f]).collect();
-        let signs = infer_signs_on(&depth_abs, Some(&base), params.own_weight, &fixed, &prior);
+        let fixed_hint: Vec<Option<Depth>> = (s..e)
+            .map(|f| frames[f].depth.get(j).copied().flatten().or(hint[f]))
+            .collect();
+        let fixed_user = fixed;
+        let fixed = fixed_hint;
+        let signs = infer_signs_stacked(
+            &depth_abs,
+            1,
+            Some(&base),
+            params.own_weight,
+            OrderWeights::JERK,
+            &fixed,
+            &prior,
+        );
         last_sign = signs.last().copied();
+        let fixed = fixed_user;
         let mut z: Vec<f64> = depth_abs
             .iter()
             .zip(&signs)
@@ -533,6 +557,128 @@ fn solve_bone(
             } else {
                 signs[k]
             }));
+        }
+    }
+    out
+}
+
+/// The bone from `p` to `j` at frame f in the picture plane (skeleton units), from the smoothed
+/// tracks.
+fn plane_bone(input: &ShotInput, tracks: &Tracks, j: usize, p: usize, f: usize) -> Option<DVec2> {
+    let b = input.scales_at(f).bone_ppu(input.skeleton, j);
+    if !(b.is_finite() && b > 0.0) {
+        return None;
+    }
+    click(&input.frames[f], j)?;
+    click(&input.frames[f], p)?;
+    Some(pixel_delta_to_plane(tracks.rel[j][f]? - tracks.rel[p][f]?, b))
+}
+
+/// Near/far of sibling bones chosen together: the bones leaving one joint are rigid with each
+/// other (their rest offsets live in the same frame), so the angle between two of them fixes the
+/// product of their depths (`z_i z_j = o_i . o_j - d_i . d_j`), and only the whole group's
+/// mirror image is left to the inference over time, on the stacked depths of all of them (a
+/// group is rarely all in the picture plane at once, where a single bone often is).
+fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> {
+    let skel = input.skeleton;
+    let frames = input.frames;
+    let nf = frames.len();
+    let nj = skel.len();
+    let mut out = vec![vec![None; nf]; nj];
+    for p in 0..nj {
+        let mut members: Vec<usize> = skel
+            .children(p)
+            .filter(|&c| skel.bone_length(c) > 0.0)
+            .collect();
+        if members.len() < 2 {
+            continue;
+        }
+        members.sort_by(|&a, &b| skel.bone_length(b).total_cmp(&skel.bone_length(a)));
+        members.truncate(6);
+        let k = members.len();
+        let rest: Vec<Vec<f64>> = members
+            .iter()
+            .map(|&a| {
+                members
+                    .iter()
+                    .map(|&b| skel.joints[a].offset.dot(skel.joints[b].offset))
+                    .collect()
+            })
+            .collect();
+        let drawn = |f: usize| -> Option<Vec<DVec2>> {
+            members.iter().map(|&c| plane_bone(input, tracks, c, p, f)).collect()
+        };
+        for (s, e) in runs(nf, |f| drawn(f).is_some()) {
+            let len = e - s;
+            let mut z = vec![0.0; len * k];
+            let mut fixed = vec![None; len];
+            let mut pats = vec![0usize; len];
+            for f in s..e {
+                let d = drawn(f).unwrap();
+                let a: Vec<f64> = members
+                    .iter()
+                    .zip(&d)
+                    .map(|(&c, q)| bone_depth(skel.bone_length(c), q.length()).0)
+                    .collect();
+                let user: Vec<Option<Depth>> = members
+                    .iter()
+                    .map(|&c| frames[f].depth.get(c).copied().flatten())
+                    .collect();
+                // Patterns: bit i set = member i on the other side of member 0.
+                let mut best = (f64::INFINITY, 0usize, None);
+                for m in 0..(1usize << (k - 1)) {
+                    let sg = |i: usize| if i > 0 && (m >> (i - 1)) & 1 == 1 { -1.0 } else { 1.0 };
+                    // The group sign the user's bits ask for (None: free), or a conflict.
+                    let mut g: Option<f64> = None;
+                    let mut ok = true;
+                    for (i, u) in user.iter().enumerate() {
+                        if let Some(u) = u {
+                            let gi = u.sign() * sg(i);
+                            if g.is_some_and(|g| g != gi) {
+                                ok = false;
+                            }
+                            g = Some(gi);
+                        }
+                    }
+                    if !ok {
+                        continue;
+                    }
+                    let mut c = 0.0;
+                    for i in 0..k {
+                        for jn in i + 1..k {
+                            let want = rest[i][jn] - d[i].dot(d[jn]);
+                            let got = sg(i) * sg(jn) * a[i] * a[jn];
+                            c += (got - want) * (got - want);
+                        }
+                    }
+                    if c < best.0 {
+                        best = (c, m, g);
+                    }
+                }
+                let m = best.1;
+                pats[f - s] = m;
+                for i in 0..k {
+                    let sg = if i > 0 && (m >> (i - 1)) & 1 == 1 { -1.0 } else { 1.0 };
+                    z[(f - s) * k + i] = sg * a[i];
+                }
+                fixed[f - s] = best.2.map(Depth::from_dz);
+            }
+            let mut prior = vec![[0.0; 2]; len];
+            if fixed.iter().all(|b| b.is_none()) {
+                let want = rest_bit(skel, members[0]);
+                prior[0] = match want {
+                    Depth::Near => [0.0, 1e-12],
+                    Depth::Far => [1e-12, 0.0],
+                };
+            }
+            let g = infer_signs_stacked(&z, k, None, 1.0, OrderWeights::JERK, &fixed, &prior);
+            for f in s..e {
+                let m = pats[f - s];
+                for (i, &c) in members.iter().enumerate() {
+                    let sg = if i > 0 && (m >> (i - 1)) & 1 == 1 { -1.0 } else { 1.0 };
+                    out[c][f] = Some(Depth::from_dz(g[f - s].sign() * sg));
+                }
+            }
         }
     }
     out
