@@ -24,7 +24,7 @@ fn click(obs: &FrameObs, j: usize) -> Option<DVec2> {
 }
 
 /// How many standard deviations of the remaining noise the largest smoothed length is lowered by.
-const EDGE_SIGMAS: f64 = 1.5;
+const EDGE_SIGMAS: f64 = 2.0;
 /// Bones whose remaining noise exceeds this fraction of their longest drawn length are left out
 /// (when any bone is below it).
 const MAX_REL_NOISE: f64 = 0.005;
