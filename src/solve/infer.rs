@@ -35,10 +35,11 @@ pub struct OrderWeights {
 }
 
 impl OrderWeights {
-    /// The default: jerk only.
+    /// The default: jerk, with a little velocity and acceleration to decide runs too short
+    /// for a third difference (and ties).
     pub const JERK: OrderWeights = OrderWeights {
-        vel: 0.0,
-        acc: 0.0,
+        vel: 1e-5,
+        acc: 1e-4,
         jerk: 1.0,
     };
 }
