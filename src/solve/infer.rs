@@ -61,14 +61,17 @@ pub fn infer_signs_stacked(
     let n = if dim == 0 { 0 } else { z.len() / dim };
     let joint_w = if base.is_some() { 1.0 - own } else { 0.0 };
     let own_w = if base.is_some() { own } else { 1.0 };
-    let un = |f: usize, s: usize| -> f64 {
-        let p = prior.get(f).copied().unwrap_or([0.0; 2]);
-        match fixed.get(f).copied().flatten() {
-            Some(Depth::Near) if s == 1 => f64::INFINITY,
-            Some(Depth::Far) if s == 0 => f64::INFINITY,
-            _ => p[s],
-        }
-    };
+    let unary: Vec<[f64; 2]> = (0..n)
+        .map(|f| {
+            let p = prior.get(f).copied().unwrap_or([0.0; 2]);
+            match fixed.get(f).copied().flatten() {
+                Some(Depth::Near) => [p[0], f64::INFINITY],
+                Some(Depth::Far) => [f64::INFINITY, p[1]],
+                None => p,
+            }
+        })
+        .collect();
+    let un = |f: usize, s: usize| unary[f][s];
     const VEL: [f64; 2] = [-1.0, 1.0];
     const ACC: [f64; 3] = [1.0, -2.0, 1.0];
     const JERK: [f64; 4] = [-1.0, 3.0, -3.0, 1.0];
@@ -129,7 +132,25 @@ pub fn infer_signs_stacked(
         *c = un(0, s[0]) + un(1, s[1]) + un(2, s[2]) + term(1, &s[..2]) + term(2, &s);
     }
     let mut back: Vec<[u8; 8]> = vec![[0; 8]; n];
+    const SIGN: [f64; 2] = [1.0, -1.0];
+    let zs = |f: usize, d: usize, s: usize| SIGN[s] * z[f * dim + d];
+    let no_base;
+    let base_v = match base {
+        Some(b) => b,
+        None => {
+            no_base = vec![0.0; z.len()];
+            &no_base
+        }
+    };
+    let bs = |f: usize, d: usize| base_v[f * dim + d];
+    // Per state (s_{f-2}, s_{f-1}, s_f) and component: the jerk without its s_{f-3} part, and
+    // the cost of the lower differences (which do not depend on s_{f-3}).
+    let mut part = vec![0.0; 8 * dim];
+    let mut jb = vec![0.0; dim];
     for f in 3..n {
+        for (d, j) in jb.iter_mut().enumerate() {
+            *j = bs(f, d) - 3.0 * bs(f - 1, d) + 3.0 * bs(f - 2, d) - bs(f - 3, d);
+        }
         let mut next = [f64::INFINITY; 8];
         let mut bk = [0u8; 8];
         for m in 0..8 {
@@ -138,13 +159,34 @@ pub fn infer_signs_stacked(
             if u == f64::INFINITY {
                 continue;
             }
+            let mut lower = u;
+            for d in 0..dim {
+                let (z1, z2, z3) = (zs(f - 2, d, s1), zs(f - 1, d, s2), zs(f, d, s3));
+                part[m * dim + d] = z3 - 3.0 * z2 + 3.0 * z1;
+                if wts.acc != 0.0 {
+                    let a = z3 - 2.0 * z2 + z1;
+                    let ab = bs(f, d) - 2.0 * bs(f - 1, d) + bs(f - 2, d);
+                    lower += wts.acc * (own_w * a * a + joint_w * (a + ab) * (a + ab));
+                }
+                if wts.vel != 0.0 {
+                    let v = z3 - z2;
+                    let vb = bs(f, d) - bs(f - 1, d);
+                    lower += wts.vel * (own_w * v * v + joint_w * (v + vb) * (v + vb));
+                }
+            }
             for s0 in 0..2 {
                 let prev = s0 | s1 << 1 | s2 << 2;
                 let c = cost[prev];
                 if c == f64::INFINITY {
                     continue;
                 }
-                let t = c + u + term(f, &[s0, s1, s2, s3]);
+                let mut jc = 0.0;
+                for d in 0..dim {
+                    let j = part[m * dim + d] - zs(f - 3, d, s0);
+                    let jj = j + jb[d];
+                    jc += own_w * j * j + joint_w * jj * jj;
+                }
+                let t = c + lower + wts.jerk * jc;
                 if t < next[m] {
                     next[m] = t;
                     bk[m] = s0 as u8;
