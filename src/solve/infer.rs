@@ -59,6 +59,9 @@ pub fn infer_signs_stacked(
     prior: &[[f64; 2]],
 ) -> Vec<Depth> {
     let n = if dim == 0 { 0 } else { z.len() / dim };
+    if fixed.len() >= n && fixed[..n].iter().all(|b| b.is_some()) {
+        return fixed[..n].iter().map(|b| b.unwrap_or(Depth::Near)).collect();
+    }
     let joint_w = if base.is_some() { 1.0 - own } else { 0.0 };
     let own_w = if base.is_some() { own } else { 1.0 };
     let unary: Vec<[f64; 2]> = (0..n)
