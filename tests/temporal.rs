@@ -167,3 +167,47 @@ proptest! {
         }
     }
 }
+
+/// Bones leaving one joint are rigid with each other, so a bone that bounces off the picture
+/// plane (a V-shaped depth, which read alone looks like a crossing) keeps its side when a
+/// sibling stays clear of the plane: from the first frame's bits, every bit comes back right.
+#[test]
+fn a_sibling_clear_of_the_plane_keeps_a_bouncing_bone_on_its_side() {
+    let yaml = "format: celcap-skeleton/1\nid: trio\njoints:\n  - name: Root\n  - {name: A, parent: Root, offset: [1, 0, 0]}\n  - {name: B, parent: Root, offset: [0, 0.3, 1]}\n  - {name: C, parent: Root, offset: [0, 1, 0]}\n";
+    let skel = celcap::skeleton::yaml::parse(yaml).unwrap();
+    let view = View {
+        camera: OrbitCamera::new(0.0, 0.0),
+        pixels_per_unit: 100.0,
+        center: DVec2::new(500.0, 500.0),
+    };
+    let n = 40;
+    let mut rng = Rng::new(3);
+    let mut worlds = Vec::new();
+    let mut obs = Vec::new();
+    for f in 0..n {
+        // A turns about the vertical toward the picture plane and bounces back off it.
+        let t = f as f64 - 20.0;
+        let yaw = 0.004 + 0.06 * t.abs();
+        let rot = glam::DQuat::from_rotation_y(-yaw);
+        let w: Vec<DVec3> = skel.joints.iter().map(|j| rot * j.offset).collect();
+        let mut o = observe(&skel, &w, &view, 0.0, &mut rng);
+        let truth = o.depth.clone();
+        if f > 0 {
+            o.depth = vec![None; skel.len()];
+        }
+        worlds.push((w, truth));
+        obs.push(o);
+    }
+    let times: Vec<f64> = (0..n).map(|f| f as f64 / 24.0).collect();
+    let solved = solve_observations(&skel, &obs, &times, &SolveOptions::default()).unwrap();
+    for (f, (_, truth)) in worlds.iter().enumerate() {
+        for j in 1..skel.len() {
+            assert_eq!(
+                solved.solution.bits[f][j],
+                truth[j].unwrap(),
+                "frame {f}, joint {}",
+                skel.joints[j].name
+            );
+        }
+    }
+}

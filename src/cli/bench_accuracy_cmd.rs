@@ -190,7 +190,9 @@ pub fn run_one(
                 let z = (to_view(&view, w[j]).z - to_view(&view, w[p]).z) / r;
                 let ok = truth_bits[f][j] == solved.solution.bits[f].get(j).copied();
                 line.push_str(&format!("{}{:+.2} ", if ok { "" } else { "*" }, z));
-                if f % 20 == 19 { line.push('\n'); }
+                if f % 20 == 19 {
+                    line.push('\n');
+                }
             }
             eprintln!("{}\n{line}", skel.len());
         }
@@ -207,14 +209,26 @@ pub fn run_one(
                 let p = skel.joints[j].parent.unwrap();
                 if truth_bits[f][j] != solved.solution.bits[f].get(j).copied() {
                     let desc = (0..nj).filter(|&k| skel.is_descendant(k, j)).count();
-                    contrib[j] += 2.0 * (truth[j].z - truth[p].z).abs() / span * 1700.0 * desc as f64;
+                    contrib[j] +=
+                        2.0 * (truth[j].z - truth[p].z).abs() / span * 1700.0 * desc as f64;
                     wrongs[j] += 1;
                 }
             }
         }
         let mut order: Vec<usize> = (1..nj).collect();
         order.sort_by(|&a, &b| contrib[b].total_cmp(&contrib[a]));
-        let s: Vec<String> = order.iter().take(8).map(|&j| format!("{}:{:.1}mm/{}f", skel.joints[j].name, contrib[j] / tot as f64, wrongs[j])).collect();
+        let s: Vec<String> = order
+            .iter()
+            .take(8)
+            .map(|&j| {
+                format!(
+                    "{}:{:.1}mm/{}f",
+                    skel.joints[j].name,
+                    contrib[j] / tot as f64,
+                    wrongs[j]
+                )
+            })
+            .collect();
         eprintln!("    yaw {yaw}: {}", s.join(" "));
     }
     out

@@ -60,7 +60,10 @@ pub fn infer_signs_stacked(
 ) -> Vec<Depth> {
     let n = if dim == 0 { 0 } else { z.len() / dim };
     if fixed.len() >= n && fixed[..n].iter().all(|b| b.is_some()) {
-        return fixed[..n].iter().map(|b| b.unwrap_or(Depth::Near)).collect();
+        return fixed[..n]
+            .iter()
+            .map(|b| b.unwrap_or(Depth::Near))
+            .collect();
     }
     let joint_w = if base.is_some() { 1.0 - own } else { 0.0 };
     let own_w = if base.is_some() { own } else { 1.0 };
@@ -279,4 +282,3 @@ mod tests {
         assert!(s.iter().all(|&d| d == Depth::Far), "{s:?}");
     }
 }
-

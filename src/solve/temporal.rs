@@ -571,7 +571,10 @@ fn plane_bone(input: &ShotInput, tracks: &Tracks, j: usize, p: usize, f: usize) 
     }
     click(&input.frames[f], j)?;
     click(&input.frames[f], p)?;
-    Some(pixel_delta_to_plane(tracks.rel[j][f]? - tracks.rel[p][f]?, b))
+    Some(pixel_delta_to_plane(
+        tracks.rel[j][f]? - tracks.rel[p][f]?,
+        b,
+    ))
 }
 
 /// Near/far of sibling bones chosen together: the bones leaving one joint are rigid with each
@@ -606,7 +609,10 @@ fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> 
             })
             .collect();
         let drawn = |f: usize| -> Option<Vec<DVec2>> {
-            members.iter().map(|&c| plane_bone(input, tracks, c, p, f)).collect()
+            members
+                .iter()
+                .map(|&c| plane_bone(input, tracks, c, p, f))
+                .collect()
         };
         for (s, e) in runs(nf, |f| drawn(f).is_some()) {
             let len = e - s;
@@ -627,7 +633,13 @@ fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> 
                 // Patterns: bit i set = member i on the other side of member 0.
                 let mut best = (f64::INFINITY, 0usize, None);
                 for m in 0..(1usize << (k - 1)) {
-                    let sg = |i: usize| if i > 0 && (m >> (i - 1)) & 1 == 1 { -1.0 } else { 1.0 };
+                    let sg = |i: usize| {
+                        if i > 0 && (m >> (i - 1)) & 1 == 1 {
+                            -1.0
+                        } else {
+                            1.0
+                        }
+                    };
                     // The group sign the user's bits ask for (None: free), or a conflict.
                     let mut g: Option<f64> = None;
                     let mut ok = true;
@@ -658,7 +670,11 @@ fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> 
                 let m = best.1;
                 pats[f - s] = m;
                 for i in 0..k {
-                    let sg = if i > 0 && (m >> (i - 1)) & 1 == 1 { -1.0 } else { 1.0 };
+                    let sg = if i > 0 && (m >> (i - 1)) & 1 == 1 {
+                        -1.0
+                    } else {
+                        1.0
+                    };
                     z[(f - s) * k + i] = sg * a[i];
                 }
                 fixed[f - s] = best.2.map(Depth::from_dz);
@@ -675,7 +691,11 @@ fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> 
             for f in s..e {
                 let m = pats[f - s];
                 for (i, &c) in members.iter().enumerate() {
-                    let sg = if i > 0 && (m >> (i - 1)) & 1 == 1 { -1.0 } else { 1.0 };
+                    let sg = if i > 0 && (m >> (i - 1)) & 1 == 1 {
+                        -1.0
+                    } else {
+                        1.0
+                    };
                     out[c][f] = Some(Depth::from_dz(g[f - s].sign() * sg));
                 }
             }
