@@ -73,6 +73,9 @@ fn child_process_helper() {
     };
     let n: usize = std::env::var("CELCAP_TEST_EDITS").unwrap().parse().unwrap();
     let (mut s, _) = SessionStore::open(Path::new(&path)).unwrap();
+    // As the terminal UI does: written before acknowledged, never fsynced here.
+    let deferred = std::env::var_os("CELCAP_TEST_DEFERRED").is_some();
+    s.set_deferred_sync(deferred).unwrap();
     for i in 0..n {
         let e = edit_for(i, &s.session.file);
         s.apply(e).unwrap();
@@ -84,9 +87,12 @@ fn child_process_helper() {
     }
 }
 
-fn spawn_child(path: &Path, edits: usize) -> std::process::Child {
-    Command::new(std::env::current_exe().unwrap())
-        .args([
+fn spawn_child(path: &Path, edits: usize, deferred: bool) -> std::process::Child {
+    let mut c = Command::new(std::env::current_exe().unwrap());
+    if deferred {
+        c.env("CELCAP_TEST_DEFERRED", "1");
+    }
+    c.args([
             "child_process_helper",
             "--exact",
             "--nocapture",
@@ -112,7 +118,7 @@ fn sigkill_after_the_edits_loses_none_and_a_second_opener_is_refused() {
     let path = new_session(d.path());
     let saved = std::fs::read(&path).unwrap();
     let n = 40;
-    let mut child = spawn_child(&path, n);
+    let mut child = spawn_child(&path, n, false);
     let out = BufReader::new(child.stdout.take().unwrap());
     for line in out.lines() {
         if line.unwrap() == "done" {
@@ -143,11 +149,13 @@ fn sigkill_in_the_middle_of_editing_keeps_every_acknowledged_edit() {
     let d = tempfile::tempdir().unwrap();
     let n = 3000;
     let (all, journaled) = states(n);
-    for kill_after in [5usize, 60] {
-        let sub = d.path().join(format!("r{kill_after}"));
+    // Deferred: as in the terminal UI, acknowledged once written, the fsync left for later (here
+    // never): a killed process loses none of them either.
+    for (kill_after, deferred) in [(5usize, false), (60, false), (5, true), (60, true)] {
+        let sub = d.path().join(format!("r{kill_after}-{deferred}"));
         std::fs::create_dir(&sub).unwrap();
         let path = new_session(&sub);
-        let mut child = spawn_child(&path, n);
+        let mut child = spawn_child(&path, n, deferred);
         let out = BufReader::new(child.stdout.take().unwrap());
         let mut acked = None;
         for line in out.lines() {

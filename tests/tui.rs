@@ -316,10 +316,7 @@ fn render(app: &mut App, w: u16, h: u16) -> Terminal<TestBackend> {
         height: h,
     });
     app.load_dims();
-    let mut painter = Painter {
-        images: Images::synchronous(),
-        encoder: Encoder::halfblocks(),
-    };
+    let mut painter = Painter::new(Images::synchronous(), Encoder::halfblocks());
     let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
     t.draw(|f| view::draw(f, app, &mut painter)).unwrap();
     t

@@ -1,7 +1,27 @@
 //! A session on disk, crash-safe: a lock file beside it (`shot.yaml.lock`, one process at a
-//! time), a journal (`shot.yaml.journal`, one JSON line per edit, flushed and fsynced before the
+//! time), a journal (`shot.yaml.journal`, one JSON line per edit, written and fsynced before the
 //! edit is acknowledged), and atomic saves (temporary file, fsync, rename) that clear the journal.
 //! Opening replays a leftover journal, so `kill -9` at any moment loses no acknowledged edit.
+//!
+//! # Durability, and the deferred sync of the terminal UI
+//!
+//! An edit is safe from two different failures at two different moments:
+//! - from the *process* dying (a crash, a panic, `kill -9`, the terminal going away) once the
+//!   journal line has been written: `write(2)` on the journal (an unbuffered `File`) has returned,
+//!   so the bytes are in the kernel's page cache, and the kernel writes them out whether or not
+//!   the process still exists;
+//! - from the *machine* dying (power loss, a kernel crash) once the line has also been fsynced.
+//!
+//! By default [`SessionStore::apply`], [`undo`](SessionStore::undo) and
+//! [`redo`](SessionStore::redo) do both before returning, so a caller (the CLI, tests, scripts)
+//! that got `Ok` has the edit on disk. The terminal UI instead calls
+//! [`set_deferred_sync(true)`](SessionStore::set_deferred_sync): an edit is written before it
+//! returns (so before it is painted: nothing shown is lost to a crash of the process), and the
+//! fsync is left to [`sync`](SessionStore::sync), which the UI's loop calls right after painting
+//! and before it reads the next key. The fsync (a few milliseconds on an ordinary disk) is then
+//! off the keystroke-to-screen path; the price is a window of about that long after each paint
+//! in which a power loss (not a process crash) could lose the edit just shown. Saving, closing
+//! (drop) and turning the deferral off sync as well.
 
 use std::fs::{File, OpenOptions};
 use std::io::{BufRead, BufReader, Seek, SeekFrom, Write};
@@ -35,6 +55,10 @@ pub struct SessionStore {
     journal_path: PathBuf,
     /// When the oldest unsaved change was made.
     dirty_since: Option<Instant>,
+    /// Edits are written at once but fsynced by [`sync`](Self::sync) (see the module notes).
+    deferred_sync: bool,
+    /// Journal lines written and not yet fsynced.
+    unsynced: bool,
 }
 
 /// What opening found.
@@ -378,6 +402,8 @@ impl SessionStore {
             journal,
             journal_path: jpath,
             dirty_since: None,
+            deferred_sync: false,
+            unsynced: false,
         };
         for e in entries {
             replay(&mut store.session, e);
@@ -424,11 +450,46 @@ impl SessionStore {
     fn append(&mut self, e: &Entry) -> Result<()> {
         let mut line = serde_json::to_string(e).map_err(|e| Error::Other(e.to_string()))?;
         line.push('\n');
+        // One write(2) of the whole line (`File` is unbuffered): when it returns, the line is
+        // the kernel's and survives this process dying.
         self.journal
             .write_all(line.as_bytes())
-            .and_then(|_| self.journal.flush())
-            .and_then(|_| self.journal.sync_data())
-            .map_err(|e| Error::io(&self.journal_path, e))
+            .map_err(|e| Error::io(&self.journal_path, e))?;
+        self.unsynced = true;
+        if self.deferred_sync {
+            Ok(())
+        } else {
+            self.sync()
+        }
+    }
+
+    /// Whether edits are only written (not fsynced) before [`apply`](Self::apply),
+    /// [`undo`](Self::undo) and [`redo`](Self::redo) return, the fsync left to
+    /// [`sync`](Self::sync). Off by default. Turning it off syncs what is pending.
+    pub fn set_deferred_sync(&mut self, deferred: bool) -> Result<()> {
+        self.deferred_sync = deferred;
+        if deferred {
+            Ok(())
+        } else {
+            self.sync()
+        }
+    }
+
+    /// Fsyncs the journal lines written since the last sync (nothing to do without any).
+    pub fn sync(&mut self) -> Result<()> {
+        if !self.unsynced {
+            return Ok(());
+        }
+        self.journal
+            .sync_data()
+            .map_err(|e| Error::io(&self.journal_path, e))?;
+        self.unsynced = false;
+        Ok(())
+    }
+
+    /// Whether journal lines are written but not yet fsynced.
+    pub fn has_unsynced(&self) -> bool {
+        self.unsynced
     }
 
     fn touched(&mut self) {
@@ -437,8 +498,10 @@ impl SessionStore {
         }
     }
 
-    /// Applies an edit; it is in the journal on disk before this returns. `false`: it changed
-    /// nothing (and was not recorded).
+    /// Applies an edit; it is in the journal on disk before this returns (with
+    /// [deferred sync](Self::set_deferred_sync): written to the journal, so safe from the process
+    /// dying, and on disk after the next [`sync`](Self::sync)). `false`: it changed nothing (and
+    /// was not recorded).
     pub fn apply(&mut self, edit: Edit) -> Result<bool> {
         if edit.is_noop() {
             return Ok(false);
@@ -490,6 +553,7 @@ impl SessionStore {
             .set_len(0)
             .and_then(|_| self.journal.sync_all())
             .map_err(|e| Error::io(&self.journal_path, e))?;
+        self.unsynced = false;
         self.dirty_since = None;
         Ok(())
     }
@@ -528,6 +592,7 @@ impl SessionStore {
 
 impl Drop for SessionStore {
     fn drop(&mut self) {
+        let _ = self.sync();
         // An empty journal of a saved session is not needed; a non-empty one holds unsaved edits
         // and stays for the next open to replay.
         if self.dirty_since.is_none()
@@ -755,6 +820,35 @@ mod tests {
         s.apply(e).unwrap();
         s.save().unwrap();
         assert!(s.session.file.mark(0, "Hips").unwrap().occluded);
+    }
+
+    #[test]
+    fn deferred_sync_writes_the_line_at_once_and_syncs_later() {
+        let d = tempfile::tempdir().unwrap();
+        let path = d.path().join("shot.yaml");
+        let mut s = new_store(d.path());
+        s.set_deferred_sync(true).unwrap();
+        let e = s
+            .session
+            .file
+            .edit_joint(0, "Hips", Some(JointMark::at(1.0, 2.0)));
+        s.apply(e).unwrap();
+        // Written (another reader sees it) though not yet synced.
+        assert!(s.has_unsynced());
+        let (entries, _, damage) = read_journal(&journal_path(&path)).unwrap();
+        assert_eq!((entries.len(), damage), (1, None));
+        s.sync().unwrap();
+        assert!(!s.has_unsynced());
+        s.undo().unwrap();
+        assert!(s.has_unsynced());
+        s.save().unwrap();
+        assert!(!s.has_unsynced());
+        s.redo().unwrap();
+        s.set_deferred_sync(false).unwrap();
+        assert!(!s.has_unsynced());
+        // Durable by default again: every edit synced before it returns.
+        s.undo().unwrap();
+        assert!(!s.has_unsynced());
     }
 
     #[test]

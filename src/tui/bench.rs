@@ -3,8 +3,11 @@
 //! - opening the session to the first painted screen (and to the first screen with the picture),
 //! - resident memory at its peak,
 //! - bytes written to the terminal for one joint nudge at 160x48 with the picture in half blocks,
-//! - keystroke to painted screen (the edit journaled and fsynced, the shot re-solved, the screen
-//!   diffed and written).
+//! - keystroke to painted screen as the UI does it (the edit written to the journal, the shot
+//!   re-solved, the screen diffed and written), then what the journal's fsync after the paint
+//!   costs (the loop does it before reading the next key), and for comparison the old order
+//!   (fsync before the paint);
+//! - the same with the session in memory (the UI's own cost).
 
 use std::cell::Cell;
 use std::io::Write;
@@ -129,16 +132,15 @@ pub fn run(frames: usize) -> Result<String> {
 
         // Open to first paint.
         let t0 = Instant::now();
-        let (store, _) = SessionStore::open(&path)?;
+        let (mut store, _) = SessionStore::open(&path)?;
+        // As `celcap annotate` opens it.
+        store.set_deferred_sync(true)?;
         let mut app = App::new(Box::new(store), Keymap::defaults());
         app.update(Action::Resize {
             width: 160,
             height: 48,
         });
-        let mut painter = Painter {
-            images: Images::threaded(),
-            encoder: Encoder::halfblocks(),
-        };
+        let mut painter = Painter::new(Images::threaded(), Encoder::halfblocks());
         let (mut term, bytes) = counting_terminal(160, 48)?;
         let draw = |term: &mut Terminal<CrosstermBackend<Counter>>,
                     app: &mut App,
@@ -182,36 +184,67 @@ pub fn run(frames: usize) -> Result<String> {
             draw(&mut fresh, &mut app, &mut painter)?;
             fresh_bytes.0.get()
         };
+        let mean = |v: &[Duration]| v.iter().sum::<Duration>().as_secs_f64() * 1e3 / v.len() as f64;
+        let pct = |v: &[Duration], p: f64| {
+            let mut v = v.to_vec();
+            v.sort();
+            v[((v.len() - 1) as f64 * p) as usize].as_secs_f64() * 1e3
+        };
+        let stats = |v: &[Duration]| {
+            format!(
+                "mean {:.2} ms, median {:.2} ms, 95th percentile {:.2} ms",
+                mean(v),
+                pct(v, 0.5),
+                pct(v, 0.95)
+            )
+        };
+        // As the UI does it (the store defers the fsync): the edit is written to the journal,
+        // the screen painted, then the journal fsynced before the next key is read.
         let mut sizes = Vec::new();
         let mut times = Vec::new();
         let mut updates = Vec::new();
+        let mut syncs = Vec::new();
+        let mut rounds = Vec::new();
         for i in 0..200 {
             let b0 = bytes.0.get();
             let t = Instant::now();
             app.update(Action::Command(if i % 2 == 0 { right } else { left }));
             let tu = t.elapsed();
             draw(&mut term, &mut app, &mut painter)?;
-            times.push(t.elapsed());
+            let tp = t.elapsed();
+            app.store.sync()?;
+            rounds.push(t.elapsed());
+            syncs.push(rounds[i] - tp);
+            times.push(tp);
             updates.push(tu);
             sizes.push(bytes.0.get() - b0);
         }
-        let mean = |v: &[Duration]| v.iter().sum::<Duration>().as_secs_f64() * 1e3 / v.len() as f64;
-        let pct = |v: &mut Vec<Duration>, p: f64| {
-            v.sort();
-            v[((v.len() - 1) as f64 * p) as usize].as_secs_f64() * 1e3
-        };
         sizes.sort();
         report += &format!(
             "full repaint at 160x48: {full} bytes\n\
              one nudge at 160x48 (half blocks): median {} bytes, max {} bytes\n\
-             keystroke to painted screen: mean {:.2} ms, median {:.2} ms, 95th percentile {:.2} ms \
-             (of which the edit, journal fsync and re-solve: mean {:.2} ms)\n",
+             keystroke to painted screen with the journal (the edit written, its fsync after the paint): {} \
+             (of which the edit, journal write and re-solve: mean {:.2} ms)\n\
+             the journal fsync after the paint: {}; paint and fsync, until the next key is read: {}\n",
             sizes[sizes.len() / 2],
             sizes[sizes.len() - 1],
-            mean(&times),
-            pct(&mut times.clone(), 0.5),
-            pct(&mut times, 0.95),
+            stats(&times),
             mean(&updates),
+            stats(&syncs),
+            stats(&rounds),
+        );
+        // The old order, for comparison: the fsync before the paint.
+        let mut times = Vec::new();
+        for i in 0..200 {
+            let t = Instant::now();
+            app.update(Action::Command(if i % 2 == 0 { right } else { left }));
+            app.store.sync()?;
+            draw(&mut term, &mut app, &mut painter)?;
+            times.push(t.elapsed());
+        }
+        report += &format!(
+            "for comparison, keystroke to painted screen with the fsync before the paint: {}\n",
+            stats(&times)
         );
         // The same with the session in memory: what the UI itself costs, without the journal's
         // fsync (the disk's share).
@@ -243,10 +276,8 @@ pub fn run(frames: usize) -> Result<String> {
             }
             sizes.sort();
             report += &format!(
-                "keystroke to painted screen without the journal (session in memory): mean {:.2} ms, median {:.2} ms, 95th percentile {:.2} ms (of which the edit and re-solve: mean {:.2} ms); median {} bytes\n",
-                mean(&times),
-                pct(&mut times.clone(), 0.5),
-                pct(&mut times, 0.95),
+                "keystroke to painted screen without the journal (session in memory): {} (of which the edit and re-solve: mean {:.2} ms); median {} bytes\n",
+                stats(&times),
                 mean(&updates),
                 sizes[sizes.len() / 2],
             );

@@ -16,7 +16,7 @@ pub mod view;
 
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -87,9 +87,17 @@ pub fn run(path: &Path, options: &RunOptions) -> Result<()> {
     }
     let keys_path = options.keys.clone().or_else(keymap::user_keys_path);
     let keymap = Keymap::load(keys_path.as_deref())?;
-    let (store, report) = crate::session::SessionStore::open(path)?;
+    let (mut store, report) = crate::session::SessionStore::open(path)?;
+    // Each edit is written to the journal before it is painted and fsynced right after the paint
+    // (the loop calls `sync`): see the durability notes of `crate::session::store`.
+    store.set_deferred_sync(true)?;
     run_store(Box::new(store), report.warnings, keymap, options)
 }
+
+/// Set (to `1`) by the end-to-end tests only: F12 then panics inside the running UI, to check
+/// that a panic restores the terminal and saves the session. Read once, at start; not documented
+/// in the help.
+const TEST_PANIC_ENV: &str = "CELCAP_TEST_PANIC";
 
 /// Restores the terminal: leaves raw mode, the alternate screen and mouse capture.
 fn restore_terminal() {
@@ -140,15 +148,25 @@ pub fn run_store(
         signal_hook::flag::register(sig, stop.clone())
             .map_err(|e| Error::Other(format!("cannot watch signals: {e}")))?;
     }
+    let test_panic = std::env::var_os(TEST_PANIC_ENV).is_some_and(|v| v == "1");
     // The graphics query switches raw mode on and off itself: ask before taking the terminal.
     let picker = pick(options.graphics);
     enable_raw_mode().map_err(|e| Error::Other(format!("cannot use the terminal: {e}")))?;
-    // From here on, every way out restores the terminal.
-    let prev_hook = std::panic::take_hook();
-    std::panic::set_hook(Box::new(move |info| {
-        restore_terminal();
-        prev_hook(info);
-    }));
+    // From here on, every way out restores the terminal. A panic on this thread restores it
+    // before the message is printed (so the message lands on the normal screen); the unwinding
+    // is then caught below, and the session saved. Panics on other threads (the picture decoder
+    // catches its own) do not take the terminal from the running UI.
+    let ui_thread = std::thread::current().id();
+    let prev_hook: Arc<PanicHook> = Arc::new(std::panic::take_hook());
+    {
+        let prev = prev_hook.clone();
+        std::panic::set_hook(Box::new(move |info| {
+            if std::thread::current().id() == ui_thread {
+                restore_terminal();
+                prev(info);
+            }
+        }));
+    }
     let mut out = std::io::stdout();
     let entered = if options.no_mouse {
         execute!(out, EnterAlternateScreen, cursor::Hide)
@@ -157,6 +175,7 @@ pub fn run_store(
     };
     if let Err(e) = entered {
         restore_terminal();
+        put_back_hook(prev_hook);
         return Err(Error::Other(format!("cannot use the terminal: {e}")));
     }
     let mut app = App::new(store, keymap);
@@ -167,15 +186,17 @@ pub fn run_store(
     if !warnings.is_empty() {
         app.status = warnings.join("; ");
     }
-    let mut painter = Painter {
-        images: Images::threaded(),
-        encoder: Encoder::new(picker),
-    };
+    let mut painter = Painter::new(Images::threaded(), Encoder::new(picker));
+    let beat = Arc::new(AtomicU64::new(0));
+    let watchdog = Watchdog::start(stop.clone(), beat.clone());
     let result = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-        event_loop(&mut app, &mut painter, &stop)
+        event_loop(&mut app, &mut painter, &stop, &beat, test_panic)
     }));
+    drop(watchdog);
     restore_terminal();
-    let _ = std::panic::take_hook();
+    put_back_hook(prev_hook);
+    // Whatever happened, the edits written so far go to disk (a save below does it too).
+    let _ = app.store.sync();
     match result {
         Ok(r) => {
             if r.is_err() && app.store.is_dirty() {
@@ -184,7 +205,9 @@ pub fn run_store(
             }
             if stop.load(Ordering::SeqCst) {
                 let saved = app.store.save();
-                eprintln!(
+                // Not eprintln: the terminal may be gone, and a failed write must not panic now.
+                let _ = writeln!(
+                    std::io::stderr(),
                     "celcap: stopped by a signal; {}",
                     match saved {
                         Ok(()) => "the session was saved".to_string(),
@@ -207,7 +230,158 @@ pub fn run_store(
     }
 }
 
-fn event_loop(app: &mut App, painter: &mut Painter, stop: &AtomicBool) -> Result<()> {
+type PanicHook = Box<dyn Fn(&std::panic::PanicHookInfo<'_>) + Sync + Send + 'static>;
+
+/// Removes the UI's panic hook and reinstalls the one it wrapped.
+fn put_back_hook(prev: Arc<PanicHook>) {
+    // Dropping ours drops its clone of `prev`.
+    drop(std::panic::take_hook());
+    if let Ok(prev) = Arc::try_unwrap(prev) {
+        std::panic::set_hook(prev);
+    }
+}
+
+/// A last resort for a UI thread stuck where it cannot see `stop`: crossterm's reader retries a
+/// read of the terminal that returns EOF or fails (EIO) forever, spinning. [`next_event`] checks
+/// for a terminal that went away before every read, but a hang-up landing between that check and
+/// crossterm's read would still spin; the SIGHUP that comes with the hang-up sets `stop`, and
+/// when the loop has not come round (`beat` unchanged) 3 s after that, this thread ends the
+/// process. Every edit is already in the journal (written before it was painted), so nothing is
+/// lost: the next open replays it.
+struct Watchdog {
+    done: Arc<AtomicBool>,
+    thread: Option<std::thread::JoinHandle<()>>,
+}
+
+impl Watchdog {
+    fn start(stop: Arc<AtomicBool>, beat: Arc<AtomicU64>) -> Watchdog {
+        let done = Arc::new(AtomicBool::new(false));
+        let d2 = done.clone();
+        let thread = std::thread::Builder::new()
+            .name("celcap-watchdog".into())
+            .spawn(move || {
+                let mut stuck_since: Option<(Instant, u64)> = None;
+                while !d2.load(Ordering::SeqCst) {
+                    std::thread::park_timeout(Duration::from_millis(200));
+                    if d2.load(Ordering::SeqCst) || !stop.load(Ordering::SeqCst) {
+                        continue;
+                    }
+                    let b = beat.load(Ordering::SeqCst);
+                    match stuck_since {
+                        Some((t, b0)) if b0 == b => {
+                            if t.elapsed() >= Duration::from_secs(3) {
+                                let _ = writeln!(
+                                    std::io::stderr(),
+                                    "celcap: the terminal stopped answering; the edits are in the journal"
+                                );
+                                exit_now(1);
+                            }
+                        }
+                        _ => stuck_since = Some((Instant::now(), b)),
+                    }
+                }
+            })
+            .ok();
+        Watchdog { done, thread }
+    }
+}
+
+impl Drop for Watchdog {
+    fn drop(&mut self) {
+        self.done.store(true, Ordering::SeqCst);
+        if let Some(t) = self.thread.take() {
+            t.thread().unpark();
+            let _ = t.join();
+        }
+    }
+}
+
+/// Ends the process at once, without unwinding or taking locks another thread may hold.
+fn exit_now(code: i32) -> ! {
+    #[cfg(unix)]
+    // SAFETY: _exit takes no pointers and does not return.
+    unsafe {
+        libc::_exit(code)
+    }
+    #[cfg(not(unix))]
+    std::process::exit(code)
+}
+
+/// Waits up to `timeout` for input on standard input (the terminal crossterm reads): `Ok(true)`
+/// when there is some, `Ok(false)` on a timeout or a signal, an error when the terminal went away
+/// (a hang-up, EOF, a read error) - the cases crossterm's reader would spin on.
+#[cfg(unix)]
+pub fn wait_for_input(fd: std::os::unix::io::RawFd, timeout: Duration) -> std::io::Result<bool> {
+    use std::io::{Error as IoError, ErrorKind};
+    let mut p = libc::pollfd {
+        fd,
+        events: libc::POLLIN,
+        revents: 0,
+    };
+    let ms = timeout.as_millis().min(i32::MAX as u128) as i32;
+    // SAFETY: one pollfd we own, and its count.
+    let r = unsafe { libc::poll(&mut p, 1, ms) };
+    if r < 0 {
+        let e = IoError::last_os_error();
+        return if e.kind() == ErrorKind::Interrupted {
+            Ok(false)
+        } else {
+            Err(e)
+        };
+    }
+    if r == 0 {
+        return Ok(false);
+    }
+    if p.revents & libc::POLLNVAL != 0 {
+        return Err(IoError::new(ErrorKind::BrokenPipe, "the terminal is closed"));
+    }
+    if p.revents & (libc::POLLHUP | libc::POLLERR) != 0 {
+        return Err(IoError::new(ErrorKind::BrokenPipe, "the terminal went away (hang-up)"));
+    }
+    if p.revents & libc::POLLIN == 0 {
+        return Ok(false);
+    }
+    // Readable with nothing to read is EOF (raw mode: a key is at least one byte).
+    let mut n: libc::c_int = 0;
+    // SAFETY: FIONREAD writes one c_int to the pointer given.
+    if unsafe { libc::ioctl(fd, libc::FIONREAD, &mut n) } < 0 {
+        return Err(IoError::last_os_error());
+    }
+    if n <= 0 {
+        return Err(IoError::new(ErrorKind::UnexpectedEof, "the terminal's input ended (EOF)"));
+    }
+    Ok(true)
+}
+
+/// The next terminal event within `timeout`, if any. Never lets crossterm read a terminal that
+/// went away (its reader spins on EOF and EIO): that is an error, and the UI ends (saving).
+fn next_event(timeout: Duration) -> Result<Option<Event>> {
+    let term_err = |e: std::io::Error| Error::Other(format!("terminal: {e}"));
+    #[cfg(unix)]
+    let ready = |t: Duration| {
+        use std::os::unix::io::AsRawFd;
+        wait_for_input(std::io::stdin().as_raw_fd(), t)
+    };
+    #[cfg(not(unix))]
+    let ready = |t: Duration| event::poll(t);
+    // What crossterm holds already (keys read together with an earlier one, a resize).
+    ready(Duration::ZERO).map_err(term_err)?;
+    if event::poll(Duration::ZERO).map_err(term_err)? {
+        return event::read().map(Some).map_err(term_err);
+    }
+    if ready(timeout).map_err(term_err)? && event::poll(Duration::ZERO).map_err(term_err)? {
+        return event::read().map(Some).map_err(term_err);
+    }
+    Ok(None)
+}
+
+fn event_loop(
+    app: &mut App,
+    painter: &mut Painter,
+    stop: &AtomicBool,
+    beat: &AtomicU64,
+    test_panic: bool,
+) -> Result<()> {
     let backend = ratatui::backend::CrosstermBackend::new(std::io::stdout());
     let mut terminal =
         ratatui::Terminal::new(backend).map_err(|e| Error::Other(format!("terminal: {e}")))?;
@@ -216,6 +390,7 @@ fn event_loop(app: &mut App, painter: &mut Painter, stop: &AtomicBool) -> Result
     let mut arrivals = painter.images.arrivals();
     let mut last_tick = Instant::now();
     loop {
+        beat.fetch_add(1, Ordering::SeqCst);
         if stop.load(Ordering::SeqCst) || app.quit {
             return Ok(());
         }
@@ -231,6 +406,12 @@ fn event_loop(app: &mut App, painter: &mut Painter, stop: &AtomicBool) -> Result
                 .map_err(term_err)?;
             dirty = false;
         }
+        // The screen is out; now the fsync of the edits it shows (they were written to the
+        // journal before the paint), before the next event is read.
+        if let Err(e) = app.store.sync() {
+            app.status = format!("journal sync failed: {e}");
+            dirty = true;
+        }
         let fps = app.session().file.source.fps;
         let period = Duration::from_secs_f64(1.0 / if fps > 0.0 { fps.min(120.0) } else { 24.0 });
         let timeout = if app.playing {
@@ -238,8 +419,12 @@ fn event_loop(app: &mut App, painter: &mut Painter, stop: &AtomicBool) -> Result
         } else {
             Duration::from_millis(100)
         };
-        if event::poll(timeout).map_err(term_err)? {
-            let ev = event::read().map_err(term_err)?;
+        if let Some(ev) = next_event(timeout)? {
+            if test_panic
+                && matches!(ev, Event::Key(k) if k.code == event::KeyCode::F(12) && k.kind == KeyEventKind::Press)
+            {
+                panic!("{TEST_PANIC_ENV}: F12 panics on purpose (a test of the panic path)");
+            }
             if let Some(a) = to_action(&ev) {
                 app.update(a);
                 dirty = true;

@@ -9,12 +9,16 @@ use crate::session::{Edit, Session};
 /// What the UI needs from a session's storage.
 pub trait Store {
     fn session(&self) -> &Session;
-    /// Applies an edit (durably, for a file store). False: it changed nothing.
+    /// Applies an edit (for a file store: journaled before this returns, so safe from the process
+    /// dying; fsynced by [`sync`](Self::sync) if the store defers that). False: it changed nothing.
     fn apply(&mut self, edit: Edit) -> Result<bool>;
     fn undo(&mut self) -> Result<bool>;
     fn redo(&mut self) -> Result<bool>;
     fn save(&mut self) -> Result<()>;
     fn save_if_due(&mut self) -> Result<bool>;
+    /// Makes the edits written so far durable (fsyncs a journal that defers it; the UI's loop
+    /// calls this after painting, before the next event). Nothing to do for other stores.
+    fn sync(&mut self) -> Result<()>;
     /// Whether the session file lags behind the edits (they are still safe in the journal).
     fn is_dirty(&self) -> bool;
     /// The picture shown on a frame.
@@ -60,6 +64,9 @@ impl Store for MemoryStore {
     fn save_if_due(&mut self) -> Result<bool> {
         Ok(false)
     }
+    fn sync(&mut self) -> Result<()> {
+        Ok(())
+    }
     fn is_dirty(&self) -> bool {
         false
     }
@@ -93,6 +100,9 @@ impl Store for crate::session::SessionStore {
     }
     fn save_if_due(&mut self) -> Result<bool> {
         crate::session::SessionStore::save_if_due(self)
+    }
+    fn sync(&mut self) -> Result<()> {
+        crate::session::SessionStore::sync(self)
     }
     fn is_dirty(&self) -> bool {
         crate::session::SessionStore::is_dirty(self)

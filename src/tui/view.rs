@@ -1,7 +1,7 @@
 //! Drawing: reads the application state, writes cells. No maths beyond placing things on the
 //! grid: projections come from `celcap::solve::OrbitCamera`.
 
-use ratatui::buffer::Buffer;
+use ratatui::buffer::{Buffer, Cell, CellDiffOption};
 use ratatui::layout::{Constraint, Direction, Layout, Rect};
 use ratatui::style::{Color, Modifier, Style};
 use ratatui::symbols::Marker;
@@ -9,17 +9,37 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::canvas::{Canvas, Line as CLine};
 use ratatui::widgets::{Block, Borders, Clear, Paragraph, Widget};
 use ratatui::Frame;
+use ratatui_image::picker::ProtocolType;
 
 use super::app::{describe_strategy, App, Panel, ZOOMS};
 use super::commands::COMMANDS;
-use super::images::{Encoder, Images};
+use super::images::{Encoder, Images, KITTY_DIACRITICS, KITTY_PLACEHOLDER};
 use crate::session::BitSource;
 use crate::solve::Depth;
 
-/// What drawing needs besides the state: the picture cache and the terminal encoder.
+/// What drawing needs besides the state: the picture cache and the terminal encoder, and what
+/// the last frame left over a graphics-protocol picture.
 pub struct Painter {
     pub images: Images,
     pub encoder: Encoder,
+    /// Where this frame's picture went and how it is sent.
+    picture: Option<(Rect, ProtocolType)>,
+    /// Sixel and iTerm2: the picture's rectangle and the cells over it written last frame.
+    covered: Option<(Rect, Vec<(u16, u16)>)>,
+    /// Flipped to make the terminal be sent a sixel or iTerm2 picture again.
+    resend: bool,
+}
+
+impl Painter {
+    pub fn new(images: Images, encoder: Encoder) -> Painter {
+        Painter {
+            images,
+            encoder,
+            picture: None,
+            covered: None,
+            resend: false,
+        }
+    }
 }
 
 const BONE: Color = Color::Rgb(60, 200, 90);
@@ -43,12 +63,156 @@ pub fn draw(f: &mut Frame, app: &App, painter: &mut Painter) {
     if let Some(scroll) = app.help {
         draw_help(buf, app, full, scroll);
     }
+    settle_picture(buf, painter);
 }
 
 fn set(buf: &mut Buffer, x: u16, y: u16, sym: &str, style: Style) {
-    if let Some(c) = buf.cell_mut((x, y)) {
-        c.set_symbol(sym);
+    put(buf, x, y, sym, |c| {
         c.set_style(style);
+    });
+}
+
+/// Writes a symbol over whatever is in a cell, a graphics-protocol picture included, so that it
+/// shows (the markers over kitty, sixel and iTerm2 pictures):
+/// - kitty pictures are cells of placeholder characters: the symbol replaces the placeholder
+///   (that cell shows the symbol instead of the picture); the first cell can also carry the
+///   picture's transmission, which is kept in front. [`settle_picture`] then repairs the
+///   placeholders after it.
+/// - sixel and iTerm2 pictures are one escape sequence in their top-left cell, the cells under the
+///   picture marked to be skipped by the screen diff (which would otherwise never write the
+///   symbol): the cell is written every frame instead, after the picture. The top-left cell (the
+///   picture's data) and the one right of it (written straight after the picture, without moving
+///   the cursor, which the picture left elsewhere) are left to the picture.
+fn put(buf: &mut Buffer, x: u16, y: u16, sym: &str, style: impl FnOnce(&mut Cell)) {
+    let left_is_anchor = x > buf.area.x
+        && buf
+            .cell((x - 1, y))
+            .is_some_and(|c| is_anchor(c.symbol()));
+    let Some(c) = buf.cell_mut((x, y)) else {
+        return;
+    };
+    let old = c.symbol();
+    if is_anchor(old) || left_is_anchor {
+        return;
+    }
+    if old.starts_with('\x1b') {
+        if let Some(i) = old.find(KITTY_PLACEHOLDER) {
+            let mut keep = old[..i].to_string();
+            keep.push_str(sym);
+            c.set_symbol(&keep);
+        } else {
+            return;
+        }
+    } else {
+        c.set_symbol(sym);
+    }
+    if c.diff_option == CellDiffOption::Skip {
+        c.set_diff_option(CellDiffOption::AlwaysUpdate);
+    }
+    style(c);
+}
+
+/// The cell holding a sixel or iTerm2 picture (an escape sequence, not a kitty placeholder).
+fn is_anchor(sym: &str) -> bool {
+    sym.starts_with('\x1b') && !sym.contains(KITTY_PLACEHOLDER)
+}
+
+/// After everything is drawn, keeps a graphics-protocol picture whole under what was drawn over
+/// it:
+/// - kitty: a placeholder without diacritics takes its row and column from the placeholder to its
+///   left; where that one was drawn over, the chain is broken and the terminal would show the
+///   rest of the row from the picture's corner. Those get their row, column (and the id's high
+///   byte) spelled out.
+/// - sixel and iTerm2: text written over the picture replaces it there; the terminal only gets
+///   the picture again when its escape sequence changes. When a cell written over the picture
+///   last frame is not written this frame (a marker moved on, the help closed), the picture is
+///   sent again (its top-left cell's colour flips, which the diff sees and the picture does not
+///   use), and everything over it is written after it (it is marked to be written every frame).
+fn settle_picture(buf: &mut Buffer, painter: &mut Painter) {
+    let Some((rect, kind)) = painter.picture.take() else {
+        painter.covered = None;
+        return;
+    };
+    let rect = rect.intersection(buf.area);
+    match kind {
+        ProtocolType::Kitty => repair_kitty_rows(buf, rect),
+        ProtocolType::Sixel | ProtocolType::Iterm2 => {
+            let mut covered = Vec::new();
+            for y in rect.top()..rect.bottom() {
+                for x in rect.left()..rect.right() {
+                    if (x, y) == (rect.x, rect.y) {
+                        continue;
+                    }
+                    if let Some(c) = buf.cell_mut((x, y)) {
+                        if c.diff_option != CellDiffOption::Skip {
+                            c.set_diff_option(CellDiffOption::AlwaysUpdate);
+                            covered.push((x, y));
+                        }
+                    }
+                }
+            }
+            if let Some((r0, before)) = &painter.covered {
+                if *r0 == rect && before.iter().any(|p| covered.binary_search(p).is_err()) {
+                    painter.resend = !painter.resend;
+                }
+            }
+            if let Some(c) = buf.cell_mut((rect.x, rect.y)) {
+                if is_anchor(c.symbol()) {
+                    c.set_fg(if painter.resend {
+                        Color::Rgb(0, 0, 1)
+                    } else {
+                        Color::Reset
+                    });
+                }
+            }
+            painter.covered = Some((rect, covered));
+        }
+        ProtocolType::Halfblocks => painter.covered = None,
+    }
+}
+
+/// Spells out the position of each kitty placeholder whose left neighbour no longer leads to it.
+fn repair_kitty_rows(buf: &mut Buffer, rect: Rect) {
+    // The id's high byte, the third diacritic of a row's first placeholder.
+    let mut id_extra = None;
+    'find: for y in rect.top()..rect.bottom() {
+        for x in rect.left()..rect.right() {
+            let sym = buf.cell((x, y)).map(|c| c.symbol()).unwrap_or("");
+            if let Some(i) = sym.find(KITTY_PLACEHOLDER) {
+                if let Some(d) = sym[i..].chars().nth(3) {
+                    id_extra = Some(d);
+                    break 'find;
+                }
+            }
+        }
+    }
+    let Some(id_extra) = id_extra else { return };
+    for y in rect.top()..rect.bottom() {
+        let mut prev_fg: Option<Color> = None;
+        for x in rect.left()..rect.right() {
+            let Some(c) = buf.cell_mut((x, y)) else {
+                continue;
+            };
+            let sym = c.symbol();
+            let Some(i) = sym.find(KITTY_PLACEHOLDER) else {
+                prev_fg = None;
+                continue;
+            };
+            let bare = sym[i..].chars().count() == 1;
+            if bare && prev_fg != Some(c.fg) {
+                let (row, col) = ((y - rect.y) as usize, (x - rect.x) as usize);
+                if let (Some(&r), Some(&k)) = (KITTY_DIACRITICS.get(row), KITTY_DIACRITICS.get(col))
+                {
+                    let mut full = sym[..i].to_string();
+                    full.push(KITTY_PLACEHOLDER);
+                    full.push(r);
+                    full.push(k);
+                    full.push(id_extra);
+                    c.set_symbol(&full);
+                }
+            }
+            prev_fg = Some(c.fg);
+        }
     }
 }
 
@@ -104,9 +268,17 @@ fn draw_frame_view(buf: &mut Buffer, app: &App, painter: &mut Painter, outer: Re
                         .encoder
                         .encode(&path, &img, vp.region, vp.cells.width, vp.cells.height)
                 {
+                    let size = p.size();
                     ratatui_image::Image::new(p)
                         .allow_clipping(true)
                         .render(vp.cells, buf);
+                    let r = Rect::new(
+                        vp.cells.x,
+                        vp.cells.y,
+                        size.width.min(vp.cells.width),
+                        size.height.min(vp.cells.height),
+                    );
+                    painter.picture = Some((r, painter.encoder.picker.protocol_type()));
                     drawn = true;
                 }
             }
@@ -236,10 +408,9 @@ fn overlay_canvas<F: Fn(&mut ratatui::widgets::canvas::Context)>(
                 continue;
             }
             let (sym, fg) = (sym.to_string(), src.fg);
-            if let Some(c) = buf.cell_mut((x, y)) {
-                c.set_symbol(&sym);
+            put(buf, x, y, &sym, |c| {
                 c.set_fg(fg);
-            }
+            });
         }
     }
 }
