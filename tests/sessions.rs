@@ -93,17 +93,17 @@ fn spawn_child(path: &Path, edits: usize, deferred: bool) -> std::process::Child
         c.env("CELCAP_TEST_DEFERRED", "1");
     }
     c.args([
-            "child_process_helper",
-            "--exact",
-            "--nocapture",
-            "--test-threads=1",
-        ])
-        .env("CELCAP_TEST_CHILD", path)
-        .env("CELCAP_TEST_EDITS", edits.to_string())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap()
+        "child_process_helper",
+        "--exact",
+        "--nocapture",
+        "--test-threads=1",
+    ])
+    .env("CELCAP_TEST_CHILD", path)
+    .env("CELCAP_TEST_EDITS", edits.to_string())
+    .stdout(Stdio::piped())
+    .stderr(Stdio::null())
+    .spawn()
+    .unwrap()
 }
 
 fn new_session(dir: &Path) -> PathBuf {

@@ -286,3 +286,148 @@ fn sigterm_restores_the_terminal_and_saves_the_session() {
         Some([254.0, 301.0])
     );
 }
+
+/// Starts `celcap annotate shot.yaml` in a tmux session `e2e` at 160x48, exec'd from an inner
+/// shell that writes its pid (so the pid is celcap's); `env` is put before the command, `after`
+/// runs in the pane once celcap has exited (its status is in `$rc`). Returns the server, the
+/// session path and the pid file.
+fn start_annotate(dir: &Path, tag: &str, env: &str, after: &str) -> (Tmux, PathBuf, PathBuf) {
+    let path = make_session(dir);
+    let pid = dir.join("pid");
+    let conf = dir.join("tmux.conf");
+    std::fs::write(&conf, "").unwrap();
+    let tmux = Tmux {
+        socket: format!("celcap-e2e-{tag}-{}", std::process::id()),
+        conf,
+    };
+    let script = format!(
+        "cd '{}' && env XDG_CONFIG_HOME='{}' {env} sh -c 'echo $$ > pid; exec \"$0\" annotate shot.yaml' '{}'; rc=$?; {after}; sleep 60",
+        dir.display(),
+        dir.display(),
+        bin().display(),
+    );
+    let o = tmux.cmd(&[
+        "new-session",
+        "-d",
+        "-s",
+        "e2e",
+        "-x",
+        "160",
+        "-y",
+        "48",
+        &script,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    tmux.wait_for("20 not placed yet");
+    (tmux, path, pid)
+}
+
+/// Whether a process has ended (gone, or a zombie nobody reaped yet).
+fn has_ended(pid: &str) -> bool {
+    match std::fs::read_to_string(format!("/proc/{pid}/stat")) {
+        Err(_) => true,
+        // "pid (comm) S ...": the state follows the last ')'.
+        Ok(s) => s
+            .rsplit_once(')')
+            .is_some_and(|(_, rest)| rest.trim_start().starts_with(['Z', 'X'])),
+    }
+}
+
+#[test]
+fn a_panic_restores_the_terminal_prints_the_message_and_saves_the_session() {
+    if !have_tmux() {
+        eprintln!("SKIPPED: tmux is not installed (the end-to-end terminal test needs it)");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let rc = dir.path().join("rc");
+    let stty = dir.path().join("stty");
+    let (tmux, path, _) = start_annotate(
+        dir.path(),
+        "panic",
+        "CELCAP_TEST_PANIC=1",
+        &format!(
+            "stty -a > '{}'; echo $rc > '{}'; echo AFTER",
+            stty.display(),
+            rc.display()
+        ),
+    );
+    tmux.keys(&["Enter"]);
+    tmux.wait_for("19 not placed yet");
+    // The test-only key that panics inside the running UI.
+    tmux.keys(&["F12"]);
+    let screen = tmux.wait_for("AFTER");
+    let code: i32 = std::fs::read_to_string(&rc)
+        .unwrap()
+        .trim()
+        .parse()
+        .unwrap();
+    assert_ne!(code, 0, "{screen}");
+    // The terminal is back: the alternate screen left (the UI's frame gone), the panic message
+    // and the outcome on the normal screen, the line discipline cooked again.
+    let alt = tmux.cmd(&["display", "-p", "-t", "e2e", "#{alternate_on}"]);
+    assert_eq!(String::from_utf8_lossy(&alt.stdout).trim(), "0", "{screen}");
+    assert!(!screen.contains("not placed yet"), "{screen}");
+    assert!(
+        screen.contains("panicked") && screen.contains("F12 panics on purpose"),
+        "{screen}"
+    );
+    assert!(
+        screen.contains("internal error") && screen.contains("the session was saved"),
+        "{screen}"
+    );
+    let modes = std::fs::read_to_string(&stty).unwrap();
+    let words: Vec<&str> = modes.split_whitespace().collect();
+    assert!(
+        words.contains(&"icanon") && words.contains(&"echo"),
+        "raw mode left on: {modes}"
+    );
+    // The edit is in the session file itself.
+    let saved = celcap::session::file::read(&path).unwrap();
+    assert_eq!(
+        saved.mark(0, "Hips").and_then(|m| m.at),
+        Some([254.0, 301.0])
+    );
+}
+
+#[test]
+fn when_the_terminal_goes_away_celcap_exits_and_keeps_the_edit() {
+    if !have_tmux() {
+        eprintln!("SKIPPED: tmux is not installed (the end-to-end terminal test needs it)");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let (tmux, path, pid) = start_annotate(dir.path(), "gone", "", "true");
+    tmux.keys(&["Enter"]);
+    tmux.wait_for("19 not placed yet");
+    let pid = std::fs::read_to_string(&pid).unwrap().trim().to_string();
+    assert!(!has_ended(&pid));
+    // The terminal goes away under it.
+    let o = tmux.cmd(&["kill-server"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let t = Instant::now();
+    while !has_ended(&pid) {
+        assert!(
+            t.elapsed() < Duration::from_secs(8),
+            "celcap (pid {pid}) still runs {:?} after its terminal went away",
+            t.elapsed()
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    // The edit is kept: the session as the next run sees it (file and journal) has it.
+    let (s, _, _, _) = celcap::session::store::load_current(&path).unwrap();
+    assert_eq!(
+        s.file.mark(0, "Hips").and_then(|m| m.at),
+        Some([254.0, 301.0])
+    );
+    // And the UI saw the hang-up itself and saved on its way out (the file holds the edit, the
+    // lock is released): not the watchdog ending a loop stuck in a read that spins on EIO (it
+    // leaves the edit to the journal).
+    let saved = celcap::session::file::read(&path).unwrap();
+    assert_eq!(
+        saved.mark(0, "Hips").and_then(|m| m.at),
+        Some([254.0, 301.0]),
+        "the session file was not saved on the way out"
+    );
+    assert!(!celcap::session::store::lock_path(&path).exists());
+}

@@ -333,10 +333,16 @@ pub fn wait_for_input(fd: std::os::unix::io::RawFd, timeout: Duration) -> std::i
         return Ok(false);
     }
     if p.revents & libc::POLLNVAL != 0 {
-        return Err(IoError::new(ErrorKind::BrokenPipe, "the terminal is closed"));
+        return Err(IoError::new(
+            ErrorKind::BrokenPipe,
+            "the terminal is closed",
+        ));
     }
     if p.revents & (libc::POLLHUP | libc::POLLERR) != 0 {
-        return Err(IoError::new(ErrorKind::BrokenPipe, "the terminal went away (hang-up)"));
+        return Err(IoError::new(
+            ErrorKind::BrokenPipe,
+            "the terminal went away (hang-up)",
+        ));
     }
     if p.revents & libc::POLLIN == 0 {
         return Ok(false);
@@ -348,7 +354,10 @@ pub fn wait_for_input(fd: std::os::unix::io::RawFd, timeout: Duration) -> std::i
         return Err(IoError::last_os_error());
     }
     if n <= 0 {
-        return Err(IoError::new(ErrorKind::UnexpectedEof, "the terminal's input ended (EOF)"));
+        return Err(IoError::new(
+            ErrorKind::UnexpectedEof,
+            "the terminal's input ended (EOF)",
+        ));
     }
     Ok(true)
 }
@@ -467,5 +476,65 @@ pub fn to_action(ev: &Event) -> Option<Action> {
             height: *height,
         }),
         _ => None,
+    }
+}
+
+#[cfg(all(test, unix))]
+mod tests {
+    use super::wait_for_input;
+    use std::time::Duration;
+
+    fn pipe() -> (libc::c_int, libc::c_int) {
+        let mut fds = [0 as libc::c_int; 2];
+        // SAFETY: pipe writes two descriptors into the array.
+        assert_eq!(unsafe { libc::pipe(fds.as_mut_ptr()) }, 0);
+        (fds[0], fds[1])
+    }
+
+    fn close(fd: libc::c_int) {
+        // SAFETY: closing a descriptor this test opened.
+        unsafe { libc::close(fd) };
+    }
+
+    #[test]
+    fn input_waits_reads_and_reports_eof_as_the_terminal_gone() {
+        let (r, w) = pipe();
+        assert!(!wait_for_input(r, Duration::from_millis(20)).unwrap());
+        // SAFETY: one byte from a live buffer.
+        assert_eq!(unsafe { libc::write(w, b"q".as_ptr().cast(), 1) }, 1);
+        assert!(wait_for_input(r, Duration::ZERO).unwrap());
+        let mut b = [0u8; 1];
+        // SAFETY: one byte into a live buffer.
+        assert_eq!(unsafe { libc::read(r, b.as_mut_ptr().cast(), 1) }, 1);
+        close(w);
+        // At EOF: an error at once, not a wait and not "ready" (crossterm would spin on it).
+        let e = wait_for_input(r, Duration::from_secs(5)).unwrap_err();
+        assert!(
+            matches!(
+                e.kind(),
+                std::io::ErrorKind::BrokenPipe | std::io::ErrorKind::UnexpectedEof
+            ),
+            "{e}"
+        );
+        close(r);
+    }
+
+    #[test]
+    fn a_hung_up_pseudo_terminal_is_the_terminal_gone() {
+        // SAFETY: plain libc pty calls on descriptors this test owns.
+        unsafe {
+            let m = libc::posix_openpt(libc::O_RDWR | libc::O_NOCTTY);
+            assert!(m >= 0);
+            assert_eq!(libc::grantpt(m), 0);
+            assert_eq!(libc::unlockpt(m), 0);
+            let name = libc::ptsname(m);
+            assert!(!name.is_null());
+            let s = libc::open(name, libc::O_RDWR | libc::O_NOCTTY);
+            assert!(s >= 0);
+            assert!(!wait_for_input(s, Duration::from_millis(20)).unwrap());
+            close(m);
+            assert!(wait_for_input(s, Duration::from_secs(5)).is_err());
+            close(s);
+        }
     }
 }

@@ -84,10 +84,8 @@ fn set(buf: &mut Buffer, x: u16, y: u16, sym: &str, style: Style) {
 ///   picture's data) and the one right of it (written straight after the picture, without moving
 ///   the cursor, which the picture left elsewhere) are left to the picture.
 fn put(buf: &mut Buffer, x: u16, y: u16, sym: &str, style: impl FnOnce(&mut Cell)) {
-    let left_is_anchor = x > buf.area.x
-        && buf
-            .cell((x - 1, y))
-            .is_some_and(|c| is_anchor(c.symbol()));
+    let left_is_anchor =
+        x > buf.area.x && buf.cell((x - 1, y)).is_some_and(|c| is_anchor(c.symbol()));
     let Some(c) = buf.cell_mut((x, y)) else {
         return;
     };
