@@ -418,3 +418,209 @@ fn near_and_far_markers_differ_from_proposed_ones() {
     };
     assert!(after.contains(want));
 }
+
+// Markers over pictures sent with a graphics protocol (kitty, sixel), drawn through a terminal
+// backend: what the terminal is actually given, not only the frame's buffer.
+
+const MARKERS: [&str; 7] = ["●", "○", "•", "◦", "×", "◆", "+"];
+
+/// An app on a picture with the rest pose placed, drawn with `protocol` at a fixed font size (no
+/// terminal query), and three more joints moved to the picture's first three cells (the top-left
+/// one holds a sixel picture's data, and the one right of it is written straight after it).
+fn graphics_app(protocol: ratatui_image::picker::ProtocolType) -> (App, Painter) {
+    let mut a = app_with(session(3, true), true);
+    a.font = (10, 20);
+    a.update(Action::Resize {
+        width: 160,
+        height: 48,
+    });
+    a.load_dims();
+    let vp = a.viewport();
+    let sk = a.session().skeleton.clone();
+    for (k, j) in (sk.len() - 3..sk.len()).enumerate() {
+        let at = vp.to_px(vp.cells.x + k as u16, vp.cells.y).unwrap();
+        let e = a
+            .session()
+            .file
+            .edit_joint(0, sk.name(j), Some(JointMark::at(at[0], at[1])));
+        a.store.apply(e).unwrap();
+    }
+    // A fixed font of 10x20 pixels; no terminal is asked.
+    let mut picker = ratatui_image::picker::Picker::halfblocks();
+    picker.set_protocol_type(protocol);
+    let painter = Painter::new(Images::synchronous(), Encoder::new(picker));
+    (a, painter)
+}
+
+/// The cells of the joints placed on the current frame.
+fn marker_cells(a: &App) -> Vec<(u16, u16)> {
+    let vp = a.viewport();
+    let mut v: Vec<(u16, u16)> = (0..a.session().skeleton.len())
+        .filter_map(|j| a.joint_at(j).and_then(|p| vp.to_cell(p)))
+        .collect();
+    v.sort();
+    v.dedup();
+    v
+}
+
+/// The end of a cell's symbol (a picture's escape sequences can be megabytes).
+fn tail(sym: &str) -> String {
+    let n = sym.chars().count();
+    sym.chars().skip(n.saturating_sub(24)).collect()
+}
+
+fn draw_into(t: &mut Terminal<TestBackend>, a: &mut App, p: &mut Painter) {
+    a.load_dims();
+    t.draw(|f| view::draw(f, a, p)).unwrap();
+}
+
+#[test]
+fn markers_over_a_kitty_picture_show_and_the_picture_stays_whole_around_them() {
+    use celcap::tui::images::{KITTY_DIACRITICS, KITTY_PLACEHOLDER};
+    let (mut a, mut p) = graphics_app(ratatui_image::picker::ProtocolType::Kitty);
+    let mut t = Terminal::new(TestBackend::new(160, 48)).unwrap();
+    draw_into(&mut t, &mut a, &mut p);
+    let vp = a.viewport();
+    let buf = t.backend().buffer().clone();
+    // The picture was transmitted (its first cell, which a marker also sits on).
+    assert!(buf[(vp.cells.x, vp.cells.y)].symbol().contains("\x1b_G"));
+    let cells = marker_cells(&a);
+    assert!(cells.len() >= 10, "{cells:?}");
+    for &(x, y) in &cells {
+        let sym = buf[(x, y)].symbol();
+        let shown: String = sym.chars().rev().take(1).collect();
+        assert!(
+            MARKERS.contains(&shown.as_str()),
+            "no marker at {x},{y}: {:?}",
+            tail(sym)
+        );
+    }
+    // Every placeholder left resolves (kitty's rules: its own diacritics, else one more than the
+    // placeholder to its left with the same colour, else row 0 column 0) to its own cell of the
+    // picture: nothing drawn over the picture shifts the rest of its row.
+    let index = |c: char| KITTY_DIACRITICS.iter().position(|&d| d == c).unwrap();
+    let mut placeholders = 0;
+    for y in vp.cells.top()..vp.cells.bottom() {
+        let mut left: Option<(usize, usize, ratatui::style::Color)> = None;
+        for x in vp.cells.left()..vp.cells.right() {
+            let c = &buf[(x, y)];
+            let sym = c.symbol();
+            let Some(i) = sym.find(KITTY_PLACEHOLDER) else {
+                left = None;
+                continue;
+            };
+            placeholders += 1;
+            let marks: Vec<char> = sym[i..].chars().skip(1).collect();
+            let at = if marks.len() >= 2 {
+                (index(marks[0]), index(marks[1]))
+            } else {
+                match left {
+                    Some((r, k, fg)) if fg == c.fg => (r, k + 1),
+                    _ => (marks.first().map_or(0, |&m| index(m)), 0),
+                }
+            };
+            let want = ((y - vp.cells.y) as usize, (x - vp.cells.x) as usize);
+            assert_eq!(at, want, "the placeholder at {x},{y} shows the wrong part");
+            left = Some((at.0, at.1, c.fg));
+        }
+    }
+    assert!(placeholders > 1000, "{placeholders}");
+}
+
+#[test]
+fn markers_over_a_sixel_picture_are_written_after_it_and_it_is_resent_when_one_moves() {
+    let (mut a, mut p) = graphics_app(ratatui_image::picker::ProtocolType::Sixel);
+    let vp = a.viewport();
+    let anchor = (vp.cells.x, vp.cells.y);
+    let reserved = [anchor, (anchor.0 + 1, anchor.1)];
+
+    // What the terminal holds after a paint (cells the diff skips are never given to it).
+    let mut t = Terminal::new(TestBackend::new(160, 48)).unwrap();
+    draw_into(&mut t, &mut a, &mut p);
+    let buf = t.backend().buffer().clone();
+    assert!(
+        buf[anchor].symbol().contains("\x1bP"),
+        "the sixel picture is in its first cell"
+    );
+    let cells = marker_cells(&a);
+    let shown: Vec<_> = cells
+        .iter()
+        .filter(|c| !reserved.contains(c))
+        .copied()
+        .collect();
+    assert!(shown.len() >= 10, "{cells:?}");
+    for &(x, y) in &shown {
+        assert!(
+            MARKERS.contains(&buf[(x, y)].symbol()),
+            "no marker at {x},{y}: {:?}",
+            tail(buf[(x, y)].symbol())
+        );
+    }
+
+    // The bytes: a marker moving on leaves a cell the picture must cover again, so the picture is
+    // sent again and the markers after it; nothing changing sends nothing of the picture.
+    let out = std::rc::Rc::new(std::cell::RefCell::new(Vec::<u8>::new()));
+    #[derive(Clone)]
+    struct Sink(std::rc::Rc<std::cell::RefCell<Vec<u8>>>);
+    impl std::io::Write for Sink {
+        fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+            self.0.borrow_mut().extend_from_slice(b);
+            Ok(b.len())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+    let mut t = Terminal::with_options(
+        ratatui::backend::CrosstermBackend::new(Sink(out.clone())),
+        ratatui::TerminalOptions {
+            viewport: ratatui::Viewport::Fixed(ratatui::layout::Rect::new(0, 0, 160, 48)),
+        },
+    )
+    .unwrap();
+    let mut paint = |a: &mut App, p: &mut Painter| -> String {
+        out.borrow_mut().clear();
+        a.load_dims();
+        t.draw(|f| view::draw(f, a, p)).unwrap();
+        String::from_utf8_lossy(&out.borrow()).into_owned()
+    };
+    let first = paint(&mut a, &mut p);
+    assert!(first.contains("\x1bP"));
+    let again = paint(&mut a, &mut p);
+    assert!(
+        !again.contains("\x1bP"),
+        "the picture is sent again for nothing"
+    );
+    // Move the selected joint four cells right and down (a click places it there).
+    let j = a.joint;
+    let (x, y) = a.viewport().to_cell(a.joint_at(j).unwrap()).unwrap();
+    a.update(Action::Click {
+        col: x + 4,
+        row: y + 4,
+    });
+    a.update(Action::Release {
+        col: x + 4,
+        row: y + 4,
+    });
+    assert_eq!(
+        a.viewport().to_cell(a.joint_at(j).unwrap()),
+        Some((x + 4, y + 4))
+    );
+    let moved = paint(&mut a, &mut p);
+    let at = moved
+        .find("\x1bP")
+        .expect("the picture is sent again when a marker leaves a cell");
+    let after = &moved[at..];
+    let n = marker_cells(&a)
+        .iter()
+        .filter(|c| !reserved.contains(c))
+        .count();
+    let written = MARKERS
+        .iter()
+        .map(|m| after.matches(m).count())
+        .sum::<usize>();
+    assert!(
+        written >= n,
+        "{written} markers written after the picture, {n} to show"
+    );
+}

@@ -93,16 +93,15 @@ fn put(buf: &mut Buffer, x: u16, y: u16, sym: &str, style: impl FnOnce(&mut Cell
     if is_anchor(old) || left_is_anchor {
         return;
     }
-    if old.starts_with('\x1b') {
-        if let Some(i) = old.find(KITTY_PLACEHOLDER) {
-            let mut keep = old[..i].to_string();
+    match kitty_transmission(old) {
+        Some(keep) => {
+            let mut keep = keep.to_string();
             keep.push_str(sym);
             c.set_symbol(&keep);
-        } else {
-            return;
         }
-    } else {
-        c.set_symbol(sym);
+        None => {
+            c.set_symbol(sym);
+        }
     }
     if c.diff_option == CellDiffOption::Skip {
         c.set_diff_option(CellDiffOption::AlwaysUpdate);
@@ -110,9 +109,21 @@ fn put(buf: &mut Buffer, x: u16, y: u16, sym: &str, style: impl FnOnce(&mut Cell
     style(c);
 }
 
-/// The cell holding a sixel or iTerm2 picture (an escape sequence, not a kitty placeholder).
+/// The cell holding a sixel or iTerm2 picture (escape sequences that are not kitty's).
 fn is_anchor(sym: &str) -> bool {
-    sym.starts_with('\x1b') && !sym.contains(KITTY_PLACEHOLDER)
+    sym.starts_with('\x1b') && !sym.contains(KITTY_PLACEHOLDER) && !sym.contains(KITTY_APC)
+}
+
+/// The start of a kitty graphics command (also inside tmux's passthrough).
+const KITTY_APC: &str = "\x1b_G";
+
+/// The kitty transmission a cell carries in front of what it shows (up to its last string
+/// terminator), if any.
+fn kitty_transmission(sym: &str) -> Option<&str> {
+    if !sym.contains(KITTY_APC) {
+        return None;
+    }
+    sym.rfind("\x1b\\").map(|i| &sym[..i + 2])
 }
 
 /// After everything is drawn, keeps a graphics-protocol picture whole under what was drawn over
@@ -149,6 +160,7 @@ fn settle_picture(buf: &mut Buffer, painter: &mut Painter) {
                     }
                 }
             }
+            covered.sort_unstable();
             if let Some((r0, before)) = &painter.covered {
                 if *r0 == rect && before.iter().any(|p| covered.binary_search(p).is_err()) {
                     painter.resend = !painter.resend;
