@@ -591,6 +591,10 @@ fn markers_over_a_sixel_picture_are_written_after_it_and_it_is_resent_when_one_m
         !again.contains("\x1bP"),
         "the picture is sent again for nothing"
     );
+    assert!(
+        MARKERS.iter().all(|m| !again.contains(m)),
+        "markers written again for nothing"
+    );
     // Move the selected joint four cells right and down (a click places it there).
     let j = a.joint;
     let (x, y) = a.viewport().to_cell(a.joint_at(j).unwrap()).unwrap();

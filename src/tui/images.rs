@@ -538,7 +538,10 @@ struct EncodedKey {
 /// Encodes the visible part of a picture for the terminal, keeping the last few encodings.
 pub struct Encoder {
     pub picker: Picker,
-    recent: VecDeque<(EncodedKey, Protocol)>,
+    /// With a serial number each.
+    recent: VecDeque<(EncodedKey, u64, Protocol)>,
+    serial: u64,
+    last: u64,
 }
 
 impl Encoder {
@@ -546,7 +549,14 @@ impl Encoder {
         Encoder {
             picker,
             recent: VecDeque::new(),
+            serial: 0,
+            last: 0,
         }
+    }
+
+    /// Which encoding [`encode`](Self::encode) returned last: the same number, the same bytes.
+    pub fn last_serial(&self) -> u64 {
+        self.last
     }
 
     pub fn halfblocks() -> Encoder {
@@ -576,10 +586,11 @@ impl Encoder {
             cols,
             rows,
         };
-        if let Some(i) = self.recent.iter().position(|(k, _)| *k == key) {
+        if let Some(i) = self.recent.iter().position(|(k, _, _)| *k == key) {
             let e = self.recent.remove(i)?;
+            self.last = e.1;
             self.recent.push_back(e);
-            return self.recent.back().map(|(_, p)| p);
+            return self.recent.back().map(|(_, _, p)| p);
         }
         let x0 = (region[0].floor().max(0.0) as u32).min(img.width() - 1);
         let y0 = (region[1].floor().max(0.0) as u32).min(img.height() - 1);
@@ -607,11 +618,13 @@ impl Encoder {
                     .ok()?
             }
         };
-        self.recent.push_back((key, proto));
+        self.serial += 1;
+        self.last = self.serial;
+        self.recent.push_back((key, self.serial, proto));
         while self.recent.len() > 4 {
             self.recent.pop_front();
         }
-        self.recent.back().map(|(_, p)| p)
+        self.recent.back().map(|(_, _, p)| p)
     }
 }
 

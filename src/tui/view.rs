@@ -22,12 +22,15 @@ use crate::solve::Depth;
 pub struct Painter {
     pub images: Images,
     pub encoder: Encoder,
-    /// Where this frame's picture went and how it is sent.
-    picture: Option<(Rect, ProtocolType)>,
+    /// Where this frame's picture went, how it is sent, which encoding it is.
+    picture: Option<(Rect, ProtocolType, u64)>,
     /// Sixel and iTerm2: the picture's rectangle and the cells over it written last frame.
     covered: Option<(Rect, Vec<(u16, u16)>)>,
     /// Flipped to make the terminal be sent a sixel or iTerm2 picture again.
     resend: bool,
+    /// What the last frame's sixel or iTerm2 picture cell held (encoding, place, `resend`), when
+    /// it was intact: the terminal is sent the picture when this changes.
+    sent: Option<(u64, Rect, bool)>,
 }
 
 impl Painter {
@@ -38,6 +41,7 @@ impl Painter {
             picture: None,
             covered: None,
             resend: false,
+            sent: None,
         }
     }
 }
@@ -79,8 +83,9 @@ fn set(buf: &mut Buffer, x: u16, y: u16, sym: &str, style: Style) {
 ///   picture's transmission, which is kept in front. [`settle_picture`] then repairs the
 ///   placeholders after it.
 /// - sixel and iTerm2 pictures are one escape sequence in their top-left cell, the cells under the
-///   picture marked to be skipped by the screen diff (which would otherwise never write the
-///   symbol): the cell is written every frame instead, after the picture. The top-left cell (the
+///   picture marked to be skipped by the screen diff (so a symbol put there would never reach the
+///   terminal): the cell is diffed as usual instead ([`settle_picture`] has it written again
+///   after the picture in a frame that sends the picture again). The top-left cell (the
 ///   picture's data) and the one right of it (written straight after the picture, without moving
 ///   the cursor, which the picture left elsewhere) are left to the picture.
 fn put(buf: &mut Buffer, x: u16, y: u16, sym: &str, style: impl FnOnce(&mut Cell)) {
@@ -104,7 +109,7 @@ fn put(buf: &mut Buffer, x: u16, y: u16, sym: &str, style: impl FnOnce(&mut Cell
         }
     }
     if c.diff_option == CellDiffOption::Skip {
-        c.set_diff_option(CellDiffOption::AlwaysUpdate);
+        c.set_diff_option(CellDiffOption::None);
     }
     style(c);
 }
@@ -136,10 +141,11 @@ fn kitty_transmission(sym: &str) -> Option<&str> {
 ///   the picture again when its escape sequence changes. When a cell written over the picture
 ///   last frame is not written this frame (a marker moved on, the help closed), the picture is
 ///   sent again (its top-left cell's colour flips, which the diff sees and the picture does not
-///   use), and everything over it is written after it (it is marked to be written every frame).
+///   use); in a frame that sends the picture, everything over it is written again after it.
 fn settle_picture(buf: &mut Buffer, painter: &mut Painter) {
-    let Some((rect, kind)) = painter.picture.take() else {
+    let Some((rect, kind, serial)) = painter.picture.take() else {
         painter.covered = None;
+        painter.sent = None;
         return;
     };
     let rect = rect.intersection(buf.area);
@@ -149,14 +155,12 @@ fn settle_picture(buf: &mut Buffer, painter: &mut Painter) {
             let mut covered = Vec::new();
             for y in rect.top()..rect.bottom() {
                 for x in rect.left()..rect.right() {
-                    if (x, y) == (rect.x, rect.y) {
-                        continue;
-                    }
-                    if let Some(c) = buf.cell_mut((x, y)) {
-                        if c.diff_option != CellDiffOption::Skip {
-                            c.set_diff_option(CellDiffOption::AlwaysUpdate);
-                            covered.push((x, y));
-                        }
+                    if (x, y) != (rect.x, rect.y)
+                        && buf
+                            .cell((x, y))
+                            .is_some_and(|c| c.diff_option != CellDiffOption::Skip)
+                    {
+                        covered.push((x, y));
                     }
                 }
             }
@@ -166,6 +170,7 @@ fn settle_picture(buf: &mut Buffer, painter: &mut Painter) {
                     painter.resend = !painter.resend;
                 }
             }
+            let mut sent = None;
             if let Some(c) = buf.cell_mut((rect.x, rect.y)) {
                 if is_anchor(c.symbol()) {
                     c.set_fg(if painter.resend {
@@ -173,11 +178,25 @@ fn settle_picture(buf: &mut Buffer, painter: &mut Painter) {
                     } else {
                         Color::Reset
                     });
+                    sent = Some((serial, rect, painter.resend));
                 }
             }
+            // The picture goes out this frame (it erases its area first): what is over it is
+            // written again after it.
+            if sent.is_some() && sent != painter.sent {
+                for &p in &covered {
+                    if let Some(c) = buf.cell_mut(p) {
+                        c.set_diff_option(CellDiffOption::AlwaysUpdate);
+                    }
+                }
+            }
+            painter.sent = sent;
             painter.covered = Some((rect, covered));
         }
-        ProtocolType::Halfblocks => painter.covered = None,
+        ProtocolType::Halfblocks => {
+            painter.covered = None;
+            painter.sent = None;
+        }
     }
 }
 
@@ -288,7 +307,11 @@ fn draw_frame_view(buf: &mut Buffer, app: &App, painter: &mut Painter, outer: Re
                         size.width.min(vp.cells.width),
                         size.height.min(vp.cells.height),
                     );
-                    painter.picture = Some((r, painter.encoder.picker.protocol_type()));
+                    painter.picture = Some((
+                        r,
+                        painter.encoder.picker.protocol_type(),
+                        painter.encoder.last_serial(),
+                    ));
                     drawn = true;
                 }
             }
