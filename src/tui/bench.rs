@@ -198,26 +198,44 @@ pub fn run(frames: usize) -> Result<String> {
                 pct(v, 0.95)
             )
         };
-        // As the UI does it (the store defers the fsync): the edit is written to the journal,
-        // the screen painted, then the journal fsynced before the next key is read.
+        // Warm up (caches, the solver's buffers), unmeasured.
+        for i in 0..40 {
+            app.update(Action::Command(if i % 2 == 0 { right } else { left }));
+            draw(&mut term, &mut app, &mut painter)?;
+            app.store.sync()?;
+        }
+        // Two orders, interleaved keystroke by keystroke so the machine's load falls on both
+        // alike: as the UI does it (the store defers the fsync: the edit is written to the
+        // journal, the screen painted, then the journal fsynced before the next key is read), and
+        // for comparison the old order (written and fsynced, then painted).
         let mut sizes = Vec::new();
         let mut times = Vec::new();
         let mut updates = Vec::new();
         let mut syncs = Vec::new();
         let mut rounds = Vec::new();
-        for i in 0..200 {
+        let mut before = Vec::new();
+        for i in 0..400 {
+            let cmd = if i % 2 == 0 { right } else { left };
             let b0 = bytes.0.get();
             let t = Instant::now();
-            app.update(Action::Command(if i % 2 == 0 { right } else { left }));
-            let tu = t.elapsed();
-            draw(&mut term, &mut app, &mut painter)?;
-            let tp = t.elapsed();
-            app.store.sync()?;
-            rounds.push(t.elapsed());
-            syncs.push(rounds[i] - tp);
-            times.push(tp);
-            updates.push(tu);
-            sizes.push(bytes.0.get() - b0);
+            if (i / 2) % 2 == 0 {
+                app.update(Action::Command(cmd));
+                let tu = t.elapsed();
+                draw(&mut term, &mut app, &mut painter)?;
+                let tp = t.elapsed();
+                app.store.sync()?;
+                let tr = t.elapsed();
+                rounds.push(tr);
+                syncs.push(tr - tp);
+                times.push(tp);
+                updates.push(tu);
+                sizes.push(bytes.0.get() - b0);
+            } else {
+                app.update(Action::Command(cmd));
+                app.store.sync()?;
+                draw(&mut term, &mut app, &mut painter)?;
+                before.push(t.elapsed());
+            }
         }
         sizes.sort();
         report += &format!(
@@ -225,26 +243,15 @@ pub fn run(frames: usize) -> Result<String> {
              one nudge at 160x48 (half blocks): median {} bytes, max {} bytes\n\
              keystroke to painted screen with the journal (the edit written, its fsync after the paint): {} \
              (of which the edit, journal write and re-solve: mean {:.2} ms)\n\
-             the journal fsync after the paint: {}; paint and fsync, until the next key is read: {}\n",
+             the journal fsync after the paint: {}; paint and fsync, until the next key is read: {}\n\
+             for comparison, keystroke to painted screen with the fsync before the paint: {}\n",
             sizes[sizes.len() / 2],
             sizes[sizes.len() - 1],
             stats(&times),
             mean(&updates),
             stats(&syncs),
             stats(&rounds),
-        );
-        // The old order, for comparison: the fsync before the paint.
-        let mut times = Vec::new();
-        for i in 0..200 {
-            let t = Instant::now();
-            app.update(Action::Command(if i % 2 == 0 { right } else { left }));
-            app.store.sync()?;
-            draw(&mut term, &mut app, &mut painter)?;
-            times.push(t.elapsed());
-        }
-        report += &format!(
-            "for comparison, keystroke to painted screen with the fsync before the paint: {}\n",
-            stats(&times)
+            stats(&before),
         );
         // The same with the session in memory: what the UI itself costs, without the journal's
         // fsync (the disk's share).
