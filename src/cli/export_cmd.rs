@@ -36,6 +36,14 @@ pub struct ExportArgs {
     pub quiet: bool,
 }
 
+/// The BVH frame rates an export takes: the frame time `1 / fps` is written with 7 decimals.
+const MIN_BVH_FPS: f64 = 1e-3;
+const MAX_BVH_FPS: f64 = 1000.0;
+
+fn bvh_fps_ok(fps: f64) -> bool {
+    (MIN_BVH_FPS..=MAX_BVH_FPS).contains(&fps)
+}
+
 /// Frames from which an export shows a progress bar.
 const PROGRESS_FROM: usize = 2000;
 
@@ -95,8 +103,11 @@ pub fn run(a: &ExportArgs) -> Result<()> {
             })?,
     };
     if let Some(f) = a.fps {
-        if !(f.is_finite() && f > 0.0 && f <= 1000.0) {
-            return Err(InputError::new("--fps must be a number in (0, 1000]").into());
+        if !bvh_fps_ok(f) {
+            return Err(InputError::new(format!(
+                "--fps must be a number from {MIN_BVH_FPS} to {MAX_BVH_FPS}"
+            ))
+            .into());
         }
     }
     let shot = a.shot.load()?;
@@ -125,11 +136,14 @@ pub fn run(a: &ExportArgs) -> Result<()> {
     match format {
         Format::Bvh => {
             let fps = a.fps.unwrap_or(shot.fps);
-            let fps = if fps.is_finite() && fps > 0.0 {
-                fps
-            } else {
-                24.0
-            };
+            if !bvh_fps_ok(fps) {
+                // A frame time of 0 or infinity is no BVH.
+                return Err(InputError::new(format!(
+                    "the shot's frame rate ({fps:e} fps) is outside what a BVH export takes ({MIN_BVH_FPS} to {MAX_BVH_FPS}): give --fps"
+                ))
+                .in_file(&shot.source)
+                .into());
+            }
             let frames = ((motion.times[motion.frames() - 1] - motion.times[0]) * fps).min(1e15)
                 as usize
                 + 1;
@@ -177,9 +191,10 @@ pub fn run(a: &ExportArgs) -> Result<()> {
             } else {
                 gltf::BufferUri::File(&bin_name)
             };
-            let (root, bin) = gltf::build(skeleton, &motion, &mesh, uri, &mut |k| {
+            let (root, bin) = gltf::try_build(skeleton, &motion, &mesh, uri, &mut |k| {
                 pb.set_position(k as u64)
-            });
+            })
+            .map_err(|e| InputError::new(e).in_file(&shot.source))?;
             pb.finish_and_clear();
             if format == Format::Glb {
                 let bytes = gltf::to_glb(&root, bin).map_err(crate::Error::Other)?;

@@ -129,7 +129,64 @@ fn vec32(v: DVec3) -> [f32; 3] {
     [v.x as f32, v.y as f32, v.z as f32]
 }
 
+/// Largest magnitude written into a glTF's 32-bit floats (f32::MAX is about 3.4e38; the margin
+/// keeps the key times' nudges apart and the inverse bind matrices finite).
+pub const MAX_F32_VALUE: f64 = 1e38;
+
+/// Checks that every number the glTF of this skeleton, motion and mesh holds fits glTF's 32-bit
+/// floats: rest offsets and positions, the mesh, the root's path and the key times. `Err` says
+/// what does not (a shot solved at an absurd scale puts its root beyond 1e38 units).
+pub fn check_f32_range(
+    skeleton: &Skeleton,
+    motion: &Motion,
+    mesh: &SkinnedMesh,
+) -> Result<(), String> {
+    let fits = |v: DVec3| v.is_finite() && v.abs().max_element() <= MAX_F32_VALUE;
+    let too_big = |what: &str| {
+        Err(format!(
+            "{what} beyond what glTF's 32-bit floats hold (magnitude {MAX_F32_VALUE:e}): export BVH or positions, or check the scale (pixels per unit)"
+        ))
+    };
+    let rest = skeleton.rest_positions();
+    if !skeleton.joints.iter().all(|j| fits(j.offset)) || !rest.iter().all(|&p| fits(p)) {
+        return too_big("the skeleton's rest pose reaches");
+    }
+    let finite = |v: &[f32]| v.iter().all(|x| x.is_finite());
+    if !mesh.positions.iter().all(|p| finite(p))
+        || !mesh.normals.iter().all(|p| finite(p))
+        || !mesh.weights.iter().all(|p| finite(p))
+    {
+        return Err("the mesh holds a number that is not finite".into());
+    }
+    if !motion.root.iter().all(|&r| fits(r)) {
+        return too_big("the root's path reaches");
+    }
+    if let Some(&t0) = motion.times.first() {
+        if !motion
+            .times
+            .iter()
+            .all(|&t| fits(DVec3::new(t - t0, 0.0, 0.0)))
+        {
+            return too_big("the key times span");
+        }
+    }
+    Ok(())
+}
+
+/// [`build`] after [`check_f32_range`]: what `celcap export` writes.
+pub fn try_build(
+    skeleton: &Skeleton,
+    motion: &Motion,
+    mesh: &SkinnedMesh,
+    uri: BufferUri,
+    progress: &mut dyn FnMut(usize),
+) -> Result<(json::Root, Vec<u8>), String> {
+    check_f32_range(skeleton, motion, mesh)?;
+    Ok(build(skeleton, motion, mesh, uri, progress))
+}
+
 /// The glTF document and its binary buffer. `progress(k)` is called as joints' tracks are written.
+/// Every value must fit an f32 ([`check_f32_range`]; [`try_build`] checks first).
 pub fn build(
     skeleton: &Skeleton,
     motion: &Motion,

@@ -55,6 +55,14 @@ pub fn parse(src: &str) -> Result<KeypointsFile, InputError> {
     };
     positive(file.fps, "fps")?;
     positive(file.pixels_per_unit, "pixels_per_unit")?;
+    if let Some([w, h]) = file.image_size {
+        if !(w.is_finite() && w > 0.0 && h.is_finite() && h > 0.0) {
+            return Err(InputError::new(format!(
+                "image_size must be a positive width and height, not [{w}, {h}]"
+            ))
+            .at(line_of(src, "\"image_size\""), None));
+        }
+    }
     let mut seen = std::collections::HashSet::new();
     for f in &file.frames {
         let here = || {

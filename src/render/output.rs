@@ -124,14 +124,16 @@ pub fn gif_delays(times: &[f64], fps: f64) -> (Vec<u32>, bool) {
         } else {
             times[i] - t0 + step
         };
+        // Saturating: times far apart (or infinite, from an fps near 0) hold a frame as long as
+        // a GIF can; `as` maps NaN to 0 and infinities to the ends of i64.
         let target = (end * 100.0).round() as i64;
-        let mut d = target - shown;
+        let mut d = target.saturating_sub(shown);
         if d < 2 {
             clamped = true;
             d = 2;
         }
-        shown += d;
-        out.push(d as u32);
+        shown = shown.saturating_add(d);
+        out.push(d.min(u32::MAX as i64) as u32);
     }
     (out, clamped)
 }

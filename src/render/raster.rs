@@ -74,9 +74,27 @@ pub fn draw(pixmap: &mut Pixmap, prims: &mut [Primitive], viewport: &Viewport, s
     }
 }
 
+/// Farthest a drawn path may reach from the picture's origin, pixels. tiny-skia's fixed-point
+/// edges lose their precision (and its debug checks fail) from about 1e9; pictures are at most
+/// 8192 pixels wide, and nothing a fitted view shows comes near this. Beyond it, a shape is left
+/// out (only absurd inputs put one there: a figure drawn 1e300 units from its own root).
+pub const MAX_PIXEL: f32 = 1e6;
+
+/// The path, when it stays within [`MAX_PIXEL`] of the origin.
+fn within_reach(path: Path) -> Option<Path> {
+    let b = path.bounds();
+    (b.left() >= -MAX_PIXEL
+        && b.top() >= -MAX_PIXEL
+        && b.right() <= MAX_PIXEL
+        && b.bottom() <= MAX_PIXEL)
+        .then_some(path)
+}
+
 /// Draws a filled dot with an ink rim at a pixel (keypoint marks).
 pub fn dot(pixmap: &mut Pixmap, at: DVec2, radius: f32, fill: Rgb, style: &Style) {
-    let Some(path) = PathBuilder::from_circle(at.x as f32, at.y as f32, radius) else {
+    let Some(path) =
+        PathBuilder::from_circle(at.x as f32, at.y as f32, radius).and_then(within_reach)
+    else {
         return;
     };
     pixmap.fill_path(
@@ -107,11 +125,12 @@ pub fn separator(pixmap: &mut Pixmap, x: f32, style: &Style) {
     }
 }
 
-/// The outline of a shape in pixels.
+/// The outline of a shape in pixels; `None` for a shape with nothing to draw or one reaching
+/// beyond [`MAX_PIXEL`].
 pub fn shape_path(shape: &Shape, viewport: &Viewport) -> Option<Path> {
     let px = |q: DVec2| viewport.to_pixel(DVec3::new(q.x, q.y, 0.0));
     let ppu = viewport.pixels_per_unit;
-    match shape {
+    let path = match shape {
         Shape::Capsule { a, ra, b, rb } => capsule_path(px(*a), ra * ppu, px(*b), rb * ppu),
         Shape::Polygon(points) => {
             let mut pb = PathBuilder::new();
@@ -124,7 +143,8 @@ pub fn shape_path(shape: &Shape, viewport: &Viewport) -> Option<Path> {
             pb.close();
             pb.finish()
         }
-    }
+    };
+    path.and_then(within_reach)
 }
 
 /// The convex hull of the disc of radius `ra` at `a` and the disc of radius `rb` at `b` (pixels):

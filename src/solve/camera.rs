@@ -67,19 +67,20 @@ impl Viewport {
     /// picture of `size` pixels with `margin` pixels free on every side, centred. A box of no size
     /// (or a margin that leaves no room) keeps 1 pixel per unit.
     pub fn fit(min: DVec2, max: DVec2, size: DVec2, margin: f64) -> Viewport {
-        let extent = (max - min).max(DVec2::ZERO);
-        let room = (size - DVec2::splat(2.0 * margin)).max(DVec2::ZERO);
+        // In halves, so that a box spanning most of f64's range does not overflow.
+        let half = (max * 0.5 - min * 0.5).max(DVec2::ZERO);
+        let room = (size - DVec2::splat(2.0 * margin)).max(DVec2::ZERO) * 0.5;
         let mut ppu = f64::INFINITY;
-        if extent.x > 0.0 {
-            ppu = ppu.min(room.x / extent.x);
+        if half.x > 0.0 {
+            ppu = ppu.min(room.x / half.x);
         }
-        if extent.y > 0.0 {
-            ppu = ppu.min(room.y / extent.y);
+        if half.y > 0.0 {
+            ppu = ppu.min(room.y / half.y);
         }
         if !(ppu.is_finite() && ppu > 0.0) {
             ppu = 1.0;
         }
-        let mid = (min + max) * 0.5;
+        let mid = min * 0.5 + max * 0.5;
         Viewport {
             pixels_per_unit: ppu,
             center: DVec2::new(size.x * 0.5 - mid.x * ppu, size.y * 0.5 + mid.y * ppu),

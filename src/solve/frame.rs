@@ -43,11 +43,14 @@ const CLAMP_REPORT_PX: f64 = 0.05;
 pub fn clamp_report(joint: usize, r: f64, d: f64, bppu: f64) -> Option<Clamp> {
     let frac = bone_depth(r, d).1?;
     let excess_px = (d - r) * bppu;
-    (frac > CLAMP_REPORT_FRAC && excess_px >= CLAMP_REPORT_PX).then_some(Clamp {
-        joint,
-        excess_px,
-        excess_frac: if frac.is_finite() { frac } else { 1e9 },
-    })
+    // A drawing too large for f64 leaves the bone unsolved; there is nothing to report.
+    (frac > CLAMP_REPORT_FRAC && excess_px >= CLAMP_REPORT_PX && excess_px.is_finite()).then_some(
+        Clamp {
+            joint,
+            excess_px,
+            excess_frac: if frac.is_finite() { frac } else { 1e9 },
+        },
+    )
 }
 
 /// Depth magnitude |dz| of a bone of length `r` whose end is `d` units from its start in the
@@ -71,7 +74,8 @@ pub fn pixel_delta_to_plane(delta_px: DVec2, ppu: f64) -> DVec2 {
 
 /// Solves one frame. `bits[j]` is the resolved near/far bit of joint j (the root's is ignored);
 /// `root_z` places the root along the view axis. A joint not clicked, and everything below it,
-/// is `None`.
+/// is `None`; so is a joint whose position overflows f64 (clicks or scales so extreme that
+/// pixels over pixels-per-unit is not a finite number).
 pub fn solve_frame(
     skeleton: &Skeleton,
     obs: &FrameObs,
@@ -95,7 +99,7 @@ pub fn solve_frame(
         match skeleton.joints[j].parent {
             None => {
                 let p = pixel_delta_to_plane(uv, ppu);
-                pose.joints[j] = Some(DVec3::new(p.x, p.y, root_z));
+                pose.joints[j] = Some(DVec3::new(p.x, p.y, root_z)).filter(|p| p.is_finite());
             }
             Some(par) => {
                 let (Some(pp), Some(puv)) = (pose.joints[par], obs.points[par]) else {
@@ -111,7 +115,11 @@ pub fn solve_frame(
                 let (dz, _) = bone_depth(r, d);
                 pose.clamped.extend(clamp_report(j, r, d, bppu));
                 let sign = bits.get(j).copied().unwrap_or(Depth::Near).sign();
-                pose.joints[j] = Some(pp + DVec3::new(delta.x, delta.y, sign * dz));
+                let p = pp + DVec3::new(delta.x, delta.y, sign * dz);
+                if !p.is_finite() {
+                    continue;
+                }
+                pose.joints[j] = Some(p);
             }
         }
     }

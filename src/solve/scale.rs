@@ -183,7 +183,9 @@ pub fn estimate_scales(skeleton: &Skeleton, frames: &[FrameObs]) -> ScaleEstimat
         // The bound is a hard floor for exact clicks; a triple estimate below it is noise.
         (Some(t), Some(b)) => Some(t.max(b)),
         (t, b) => t.or(b),
-    };
+    }
+    // Bones all drawn with zero length say nothing about the scale.
+    .filter(|p| p.is_finite() && *p > 0.0);
     let mut segments = ones.clone();
     if let Some(ppu) = pixels_per_unit {
         for (si, seg) in skeleton.segments.iter().enumerate() {
@@ -210,9 +212,12 @@ pub fn estimate_scales(skeleton: &Skeleton, frames: &[FrameObs]) -> ScaleEstimat
 }
 
 impl ScaleEstimate {
-    /// The scales to solve with: the user's values where given, else the estimate.
+    /// The scales to solve with: the user's values where given, else the estimate. `None` when
+    /// there is no global scale, or it is not a positive number.
     pub fn scales(&self, user_ppu: Option<f64>, user_segments: &[Option<f64>]) -> Option<Scales> {
-        let ppu = user_ppu.or(self.pixels_per_unit)?;
+        let ppu = user_ppu
+            .or(self.pixels_per_unit)
+            .filter(|p| p.is_finite() && *p > 0.0)?;
         let segments = self
             .segments
             .iter()

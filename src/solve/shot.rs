@@ -104,8 +104,14 @@ pub fn finish(
         .collect();
     let root_z = root_depths(&poses, &times, &ppu, input.root);
     for (pose, &z) in poses.iter_mut().zip(&root_z) {
-        for p in pose.joints.iter_mut().flatten() {
-            p.z += z;
+        for p in pose.joints.iter_mut() {
+            // A joint pushed past what f64 holds is not reconstructed (never an infinity).
+            *p = p
+                .map(|mut q| {
+                    q.z += z;
+                    q
+                })
+                .filter(|q| q.is_finite());
         }
     }
     ShotSolution {

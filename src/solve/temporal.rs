@@ -440,9 +440,10 @@ fn solve_bone(
         if !(b.is_finite() && b > 0.0) {
             return None;
         }
-        rel[j][f]?;
-        rel[p][f]?;
-        Some(click(&frames[f], j)? - click(&frames[f], p)?)
+        let smooth = rel[j][f]? - rel[p][f]?;
+        let d = click(&frames[f], j)? - click(&frames[f], p)?;
+        // Drawings too large for f64 at this scale leave the bone unsolved on that frame.
+        ((d.length() / b).is_finite() && (smooth.length() / b).is_finite()).then_some(d)
     };
     let mut last_sign: Option<Depth> = None;
     for (s, e) in runs(nf, |f| drawn(f).is_some()) {
