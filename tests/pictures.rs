@@ -92,3 +92,64 @@ fn hostile_pictures_are_refused_cleanly() {
         assert!(!out.exists(), "{name}: nothing written");
     }
 }
+
+/// The terminal UI reads the same pictures (headers for the layout, then the decode): each of
+/// the corpus's bad pictures draws as a message in the frame view, never a panic.
+#[test]
+fn hostile_pictures_in_the_terminal_ui_show_an_error() {
+    use celcap::session::{FrameSource, Session, SessionFile};
+    use celcap::tui::app::{Action, App};
+    use celcap::tui::images::{Encoder, Images};
+    use celcap::tui::keymap::Keymap;
+    use celcap::tui::store::MemoryStore;
+    use celcap::tui::view::{self, Painter};
+    use ratatui::backend::TestBackend;
+    use ratatui::Terminal;
+
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/bad/images");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
+    files.sort();
+    assert!(files.len() >= 6);
+    for picture in files {
+        let sk = celcap::skeleton::load_skeleton("human").unwrap();
+        let file = SessionFile::new(
+            "human",
+            FrameSource {
+                frame_count: Some(1),
+                ..FrameSource::default()
+            },
+        );
+        let store = MemoryStore::new(Session::new(file, sk, 1), vec![picture.clone()]);
+        let mut app = App::new(Box::new(store), Keymap::defaults());
+        let mut painter = Painter {
+            images: Images::synchronous(),
+            encoder: Encoder::halfblocks(),
+        };
+        for (w, h) in [(200, 60), (40, 12), (1, 1)] {
+            app.update(Action::Resize {
+                width: w,
+                height: h,
+            });
+            app.load_dims();
+            let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
+            t.draw(|f| view::draw(f, &app, &mut painter)).unwrap();
+            if w == 200 {
+                let text: String = t
+                    .backend()
+                    .buffer()
+                    .content()
+                    .iter()
+                    .map(|c| c.symbol())
+                    .collect();
+                assert!(
+                    text.contains("cannot read the picture"),
+                    "{}: {text}",
+                    picture.display()
+                );
+            }
+        }
+    }
+}

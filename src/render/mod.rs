@@ -278,7 +278,13 @@ fn view_at(views: &[View], f: usize) -> Option<View> {
 pub fn load_picture(path: &Path) -> Result<Pixmap> {
     let bad = |m: String| InputError::new(m).in_file(path);
     let img = image::open(path)
-        .map_err(|e| bad(format!("cannot read the frame's picture: {e}")))?
+        .map_err(|e| {
+            // (Some of the decoders' messages end in blank lines.)
+            bad(format!(
+                "cannot read the frame's picture: {}",
+                e.to_string().trim_end()
+            ))
+        })?
         .to_rgba8();
     let (w, h) = img.dimensions();
     let mut data = img.into_raw();

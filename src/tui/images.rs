@@ -52,12 +52,14 @@ pub struct Images {
 
 /// Reads a picture, flattening transparency onto white (drawings are often on clear paper).
 pub fn decode(path: &Path) -> Result<RgbImage, String> {
+    let err =
+        |e: &dyn std::fmt::Display| format!("{}: {}", path.display(), e.to_string().trim_end());
     let img = image::ImageReader::open(path)
-        .map_err(|e| format!("{}: {e}", path.display()))?
+        .map_err(|e| err(&e))?
         .with_guessed_format()
-        .map_err(|e| format!("{}: {e}", path.display()))?
+        .map_err(|e| err(&e))?
         .decode()
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+        .map_err(|e| err(&e))?;
     Ok(match img {
         DynamicImage::ImageRgb8(i) => i,
         other if other.color().has_alpha() => {
