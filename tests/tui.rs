@@ -421,3 +421,195 @@ fn near_and_far_markers_differ_from_proposed_ones() {
     };
     assert!(after.contains(want));
 }
+
+/// Every default key (and a few unbound ones): what the resize stress presses.
+const STRESS_KEYS: &[&str] = &[
+    ".",
+    ",",
+    ">",
+    "<",
+    "n",
+    "N",
+    "home",
+    "end",
+    "space",
+    "k",
+    "c",
+    "C",
+    "tab",
+    "backtab",
+    "enter",
+    "left",
+    "right",
+    "up",
+    "down",
+    "shift-left",
+    "shift-right",
+    "shift-up",
+    "shift-down",
+    "f",
+    "o",
+    "x",
+    "delete",
+    "z",
+    "Z",
+    "H",
+    "J",
+    "K",
+    "L",
+    "a",
+    "d",
+    "w",
+    "s",
+    "v",
+    "p",
+    "[",
+    "]",
+    "-",
+    "+",
+    "=",
+    "{",
+    "}",
+    "e",
+    "m",
+    "r",
+    "S",
+    "u",
+    "U",
+    "ctrl-z",
+    "ctrl-r",
+    "ctrl-y",
+    "ctrl-s",
+    "?",
+    "f1",
+    "q",
+    "esc",
+    "pagedown",
+    "pageup",
+    "j",
+    "b",
+    "y",
+];
+
+/// One thing that happens to the UI.
+#[derive(Debug, Clone)]
+enum Stress {
+    Key(usize),
+    Resize(u16, u16),
+    Click(u16, u16),
+    Drag(u16, u16),
+    Release(u16, u16),
+    Scroll(i32),
+    Tick,
+}
+
+fn side(max: u16) -> impl proptest::strategy::Strategy<Value = u16> {
+    use proptest::prelude::*;
+    prop_oneof![Just(0u16), Just(1), 2u16..8, 8u16..80, Just(max)]
+}
+
+fn stress() -> impl proptest::strategy::Strategy<Value = Stress> {
+    use proptest::prelude::*;
+    prop_oneof![
+        4 => (0..STRESS_KEYS.len()).prop_map(Stress::Key),
+        3 => (side(300), side(100)).prop_map(|(w, h)| Stress::Resize(w, h)),
+        1 => (0u16..320, 0u16..110).prop_map(|(c, r)| Stress::Click(c, r)),
+        1 => (0u16..320, 0u16..110).prop_map(|(c, r)| Stress::Drag(c, r)),
+        1 => (0u16..320, 0u16..110).prop_map(|(c, r)| Stress::Release(c, r)),
+        1 => prop_oneof![Just(-1), Just(1)].prop_map(Stress::Scroll),
+        1 => Just(Stress::Tick),
+    ]
+}
+
+/// What must hold after any event at any size: indices in range, every rectangle of the layout
+/// inside the screen, the picture's view inside the frame, every mark a finite pixel.
+fn consistent(app: &App) -> Result<(), String> {
+    let (w, h) = app.size;
+    let inside = |r: ratatui::layout::Rect, what: &str| {
+        if r.right() <= w && r.bottom() <= h {
+            Ok(())
+        } else {
+            Err(format!("{what} {r:?} outside {w}x{h}"))
+        }
+    };
+    if app.frame >= app.frame_count() {
+        return Err(format!("frame {} of {}", app.frame, app.frame_count()));
+    }
+    if app.joint >= app.session().skeleton.len() {
+        return Err(format!("joint {}", app.joint));
+    }
+    if app.zoom >= celcap::tui::app::ZOOMS.len() {
+        return Err(format!("zoom {}", app.zoom));
+    }
+    let g = app.geometry();
+    inside(g.frame_outer, "frame")?;
+    inside(g.panel, "panel")?;
+    inside(g.preview, "preview")?;
+    inside(g.timeline, "timeline")?;
+    inside(g.status, "status")?;
+    let vp = app.viewport();
+    inside(vp.cells, "picture")?;
+    if !vp.region.iter().all(|x| x.is_finite()) {
+        return Err(format!("region {:?}", vp.region));
+    }
+    if !app.cursor.iter().all(|x| x.is_finite()) {
+        return Err(format!("cursor {:?}", app.cursor));
+    }
+    for (f, fa) in &app.session().file.frames {
+        for (name, m) in &fa.joints {
+            if m.at.is_some_and(|p| !p.iter().all(|x| x.is_finite())) {
+                return Err(format!("frame {f} {name}: {m:?}"));
+            }
+        }
+    }
+    Ok(())
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::test_runner::Config::with_cases(48))]
+
+    /// Random keys, clicks and ticks interleaved with resizes down to 0x0, 1xN, Nx1 and up to
+    /// 300x100, drawing after each: no panic, and the state stays consistent. Then back at
+    /// 160x48 the UI still edits: a nudge moves the selected joint.
+    #[test]
+    fn resizes_between_random_events_never_break_the_ui(
+        pictures in proptest::bool::ANY,
+        events in proptest::collection::vec(stress(), 1..120),
+    ) {
+        let mut a = app_with(session(5, true), pictures);
+        let mut painter = Painter {
+            images: Images::synchronous(),
+            encoder: Encoder::halfblocks(),
+        };
+        for ev in events {
+            match ev {
+                Stress::Key(k) => a.update(Action::Key(Key::parse(STRESS_KEYS[k]).unwrap())),
+                Stress::Resize(w, h) => a.update(Action::Resize { width: w, height: h }),
+                Stress::Click(col, row) => a.update(Action::Click { col, row }),
+                Stress::Drag(col, row) => a.update(Action::Drag { col, row }),
+                Stress::Release(col, row) => a.update(Action::Release { col, row }),
+                Stress::Scroll(d) => a.update(Action::Scroll(d)),
+                Stress::Tick => a.update(Action::Tick),
+            }
+            a.load_dims();
+            let (w, h) = a.size;
+            let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
+            t.draw(|f| view::draw(f, &a, &mut painter)).unwrap();
+            consistent(&a).map_err(proptest::test_runner::TestCaseError::fail)?;
+        }
+        // Back to a normal size, out of the help and at the picture's own scale: a placed joint
+        // moves one pixel right.
+        a.update(Action::Resize { width: 160, height: 48 });
+        keys(&mut a, &["esc", "Z", "Z", "Z", "Z", "Z", "Z"]);
+        a.help = None;
+        let name = a.joint_name();
+        if let Some(p0) = mark(&a, &name).and_then(|m| m.at) {
+            keys(&mut a, &["right"]);
+            let p1 = mark(&a, &name).unwrap().at.unwrap();
+            proptest::prop_assert!(close(p1, [p0[0] + 1.0, p0[1]]), "{:?} -> {:?}", p0, p1);
+        }
+        let mut t = Terminal::new(TestBackend::new(160, 48)).unwrap();
+        t.draw(|f| view::draw(f, &a, &mut painter)).unwrap();
+        consistent(&a).map_err(proptest::test_runner::TestCaseError::fail)?;
+    }
+}
