@@ -85,9 +85,8 @@ fn written(dir: &Path) -> Vec<String> {
     for e in std::fs::read_dir(dir).unwrap() {
         let p = e.unwrap().path();
         let name = p.file_name().unwrap().to_string_lossy().to_string();
-        if name.starts_with("out") {
-            found.push(name);
-        } else if name == "frames" && std::fs::read_dir(&p).unwrap().next().is_some() {
+        let frames = name == "frames" && std::fs::read_dir(&p).unwrap().next().is_some();
+        if name.starts_with("out") || frames {
             found.push(name);
         }
     }

@@ -443,7 +443,7 @@ fn solve_and_export(
     }
     let style = Style::for_size(48, 48);
     for f in [0, poses.len() - 1] {
-        prop_assert!(render_pose(&figure, &joints[f], &views[f], &style, 48, 48).is_some());
+        prop_assert!(render_pose(&figure, joints[f], &views[f], &style, 48, 48).is_some());
     }
     Ok(())
 }
