@@ -231,6 +231,8 @@ fn regenerate_bad_pictures() {
     write("empty.png", b"");
     write("fake.jpg", b"\xff\xd8\xff\xe0 this is not a JPEG at all");
     write("truncated.jpg", &jpg[..jpg.len() / 2]);
+    // Cut inside the image data, past every header: the decoder alone fills the rest with grey.
+    write("truncated_in_scan.jpg", &jpg[..jpg.len() - 40]);
     // A JPEG whose frame header claims 65500 x 65500 pixels (12 GB decoded).
     let mut jbomb = jpg.clone();
     let sof = jbomb.windows(2).position(|w| w == [0xff, 0xc0]).unwrap();

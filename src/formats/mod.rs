@@ -41,3 +41,27 @@ pub fn read_keypoints(path: &Path) -> Result<keypoints::KeypointsFile, Error> {
     let src = read_text(path)?;
     keypoints::parse(&src).map_err(|e| e.in_file(path).into())
 }
+
+/// Why a picture file is cut short where its decoder would not say so: a JPEG cut inside its
+/// image data decodes without an error (the missing part grey), so a JPEG must end with its
+/// end-of-image marker (within its last 4 KiB: some writers append a few bytes after it).
+/// `None`: nothing found wrong (the decoder still has its say).
+pub fn picture_cut_short(path: &Path) -> Option<String> {
+    use std::io::{Read, Seek, SeekFrom};
+    let mut f = std::fs::File::open(path).ok()?;
+    let mut head = [0u8; 2];
+    f.read_exact(&mut head).ok()?;
+    if head != [0xff, 0xd8] {
+        return None;
+    }
+    let len = f.metadata().ok()?.len();
+    let tail_len = len.min(4096);
+    f.seek(SeekFrom::Start(len - tail_len)).ok()?;
+    let mut tail = Vec::with_capacity(tail_len as usize);
+    f.take(tail_len).read_to_end(&mut tail).ok()?;
+    if tail.windows(2).any(|w| w == [0xff, 0xd9]) {
+        None
+    } else {
+        Some("the JPEG ends before its end-of-image marker (the file is cut short)".into())
+    }
+}

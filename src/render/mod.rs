@@ -277,6 +277,9 @@ fn view_at(views: &[View], f: usize) -> Option<View> {
 /// Reads a frame's picture (PNG or JPEG) as a premultiplied tiny-skia picture.
 pub fn load_picture(path: &Path) -> Result<Pixmap> {
     let bad = |m: String| InputError::new(m).in_file(path);
+    if let Some(why) = crate::formats::picture_cut_short(path) {
+        return Err(bad(format!("cannot read the frame's picture: {why}")).into());
+    }
     let img = image::open(path)
         .map_err(|e| {
             // (Some of the decoders' messages end in blank lines.)

@@ -692,6 +692,11 @@ fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> 
             for f in s..e {
                 let m = pats[f - s];
                 for (i, &c) in members.iter().enumerate() {
+                    // A bone in the picture plane has no side to be told: its own inference
+                    // (and its rest side) decides.
+                    if z[(f - s) * k + i].abs() <= 1e-6 * skel.bone_length(c) {
+                        continue;
+                    }
                     let sg = if i > 0 && (m >> (i - 1)) & 1 == 1 {
                         -1.0
                     } else {

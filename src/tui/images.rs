@@ -360,6 +360,9 @@ pub struct Images {
 pub fn decode(path: &Path) -> Result<RgbImage, String> {
     let err =
         |e: &dyn std::fmt::Display| format!("{}: {}", path.display(), e.to_string().trim_end());
+    if let Some(why) = crate::formats::picture_cut_short(path) {
+        return Err(err(&why));
+    }
     let img = image::ImageReader::open(path)
         .map_err(|e| err(&e))?
         .with_guessed_format()
