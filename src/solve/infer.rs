@@ -155,7 +155,9 @@ pub fn infer_signs_stacked(
     let mut jb = vec![0.0; dim];
     for f in 3..n {
         for (d, j) in jb.iter_mut().enumerate() {
-            *j = bs(f, d) - 3.0 * bs(f - 1, d) + 3.0 * bs(f - 2, d) - bs(f - 3, d);
+            *j = 2.0
+                * joint_w
+                * (bs(f, d) - 3.0 * bs(f - 1, d) + 3.0 * bs(f - 2, d) - bs(f - 3, d));
         }
         let mut next = [f64::INFINITY; 8];
         let mut bk = [0u8; 8];
@@ -186,11 +188,12 @@ pub fn infer_signs_stacked(
                 if c == f64::INFINITY {
                     continue;
                 }
+                // own j^2 + joint (j + jb)^2 = j (j + 2 joint jb) + joint jb^2 (own + joint = 1),
+                // and the last part is the same for every state: left out.
                 let mut jc = 0.0;
                 for d in 0..dim {
                     let j = part[m * dim + d] - zs(f - 3, d, s0);
-                    let jj = j + jb[d];
-                    jc += own_w * j * j + joint_w * jj * jj;
+                    jc += j * (j + jb[d]);
                 }
                 let t = c + lower + wts.jerk * jc;
                 if t < next[m] {
