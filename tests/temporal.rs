@@ -201,10 +201,10 @@ fn a_sibling_clear_of_the_plane_keeps_a_bouncing_bone_on_its_side() {
     let times: Vec<f64> = (0..n).map(|f| f as f64 / 24.0).collect();
     let solved = solve_observations(&skel, &obs, &times, &SolveOptions::default()).unwrap();
     for (f, (_, truth)) in worlds.iter().enumerate() {
-        for j in 1..skel.len() {
+        for (j, t) in truth.iter().enumerate().skip(1) {
             assert_eq!(
                 solved.solution.bits[f][j],
-                truth[j].unwrap(),
+                t.unwrap(),
                 "frame {f}, joint {}",
                 skel.joints[j].name
             );

@@ -58,7 +58,7 @@ pub fn infer_signs_stacked(
     fixed: &[Option<Depth>],
     prior: &[[f64; 2]],
 ) -> Vec<Depth> {
-    let n = if dim == 0 { 0 } else { z.len() / dim };
+    let n = z.len().checked_div(dim).unwrap_or(0);
     if fixed.len() >= n && fixed[..n].iter().all(|b| b.is_some()) {
         return fixed[..n]
             .iter()
@@ -153,11 +153,11 @@ pub fn infer_signs_stacked(
     // the cost of the lower differences (which do not depend on s_{f-3}).
     let mut part = vec![0.0; 8 * dim];
     let mut jb = vec![0.0; dim];
+    #[allow(clippy::needless_range_loop)]
     for f in 3..n {
         for (d, j) in jb.iter_mut().enumerate() {
-            *j = 2.0
-                * joint_w
-                * (bs(f, d) - 3.0 * bs(f - 1, d) + 3.0 * bs(f - 2, d) - bs(f - 3, d));
+            *j =
+                2.0 * joint_w * (bs(f, d) - 3.0 * bs(f - 1, d) + 3.0 * bs(f - 2, d) - bs(f - 3, d));
         }
         let mut next = [f64::INFINITY; 8];
         let mut bk = [0u8; 8];
