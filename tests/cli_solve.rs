@@ -173,3 +173,28 @@ fn writing_to_dev_null_leaves_it_a_device() {
         .file_type()
         .is_char_device());
 }
+
+/// A reader that goes away early (`celcap ... | head -1`) ends the program quietly: no panic.
+#[test]
+fn a_closed_pipe_is_not_a_panic() {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_celcap"))
+        .args([
+            "bench-accuracy",
+            "--noise",
+            "0",
+            "--bits",
+            "all",
+            "--scale",
+            "given",
+            "--bones",
+        ])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+}

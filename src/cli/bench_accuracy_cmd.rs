@@ -51,6 +51,9 @@ pub struct BenchAccuracyArgs {
     /// Print one line per motion and view too.
     #[arg(short, long)]
     pub verbose: bool,
+    /// Per motion and view, the bones whose wrong near/far bits cost the most.
+    #[arg(long)]
+    pub bones: bool,
 }
 
 /// A motion resampled to `fps`: channel values interpolated linearly (angles the short way).
@@ -101,6 +104,9 @@ pub struct RunErrors {
     pub scale_error: f64,
     /// The smoothing strength the solver used.
     pub smoothing: f64,
+    /// Per bone: its name, what its wrong bits add to the mean error (mm, an upper bound: twice
+    /// its true depth times the joints it carries) and how many frames it was wrong on.
+    pub per_bone: Vec<(String, f64, usize)>,
 }
 
 /// Which bits a run gives.
@@ -179,58 +185,34 @@ pub fn run_one(
             }
         }
     }
-    if let Ok(d) = std::env::var("CELCAP_EXP_DUMP") {
-        let v: Vec<&str> = d.split(':').collect();
-        if skel.joints.iter().any(|j| j.name == v[1]) && v[0].parse::<f64>().ok() == Some(yaw) {
-            let j = skel.joints.iter().position(|j| j.name == v[1]).unwrap();
-            let p = skel.joints[j].parent.unwrap();
-            let r = skel.bone_length(j);
-            let mut line = String::new();
-            for (f, w) in worlds.iter().enumerate() {
-                let z = (to_view(&view, w[j]).z - to_view(&view, w[p]).z) / r;
-                let ok = truth_bits[f][j] == solved.solution.bits[f].get(j).copied();
-                line.push_str(&format!("{}{:+.2} ", if ok { "" } else { "*" }, z));
-                if f % 20 == 19 {
-                    line.push('\n');
-                }
-            }
-            eprintln!("{}\n{line}", skel.len());
-        }
-    }
-    if std::env::var("CELCAP_EXP_BONES").is_ok() {
-        let nj = skel.len();
-        let mut contrib = vec![0.0; nj];
-        let mut wrongs = vec![0usize; nj];
-        let mut tot = 0usize;
-        for (f, w) in worlds.iter().enumerate() {
-            let truth: Vec<DVec3> = w.iter().map(|&p| to_view(&view, p)).collect();
-            for j in 1..nj {
-                tot += 1;
-                let p = skel.joints[j].parent.unwrap();
-                if truth_bits[f][j] != solved.solution.bits[f].get(j).copied() {
-                    let desc = (0..nj).filter(|&k| skel.is_descendant(k, j)).count();
-                    contrib[j] +=
-                        2.0 * (truth[j].z - truth[p].z).abs() / span * 1700.0 * desc as f64;
-                    wrongs[j] += 1;
-                }
+    // Per bone: what its wrong bits cost (twice its true depth, over every joint it carries).
+    let nj = skel.len();
+    let mut cost = vec![0.0; nj];
+    let mut wrongs = vec![0usize; nj];
+    let mut total = 0usize;
+    for (f, w) in worlds.iter().enumerate() {
+        let truth: Vec<DVec3> = w.iter().map(|&p| to_view(&view, p)).collect();
+        for j in 1..nj {
+            total += 1;
+            let Some(p) = skel.joints[j].parent else {
+                continue;
+            };
+            if truth_bits[f][j] != solved.solution.bits[f].get(j).copied() {
+                let carried = (0..nj).filter(|&k| skel.is_descendant(k, j)).count();
+                cost[j] += 2.0 * (truth[j].z - truth[p].z).abs() / span * 1700.0 * carried as f64;
+                wrongs[j] += 1;
             }
         }
-        let mut order: Vec<usize> = (1..nj).collect();
-        order.sort_by(|&a, &b| contrib[b].total_cmp(&contrib[a]));
-        let s: Vec<String> = order
-            .iter()
-            .take(8)
-            .map(|&j| {
-                format!(
-                    "{}:{:.1}mm/{}f",
-                    skel.joints[j].name,
-                    contrib[j] / tot as f64,
-                    wrongs[j]
-                )
-            })
-            .collect();
-        eprintln!("    yaw {yaw}: {}", s.join(" "));
     }
+    out.per_bone = (1..nj)
+        .map(|j| {
+            (
+                skel.joints[j].name.clone(),
+                cost[j] / total.max(1) as f64,
+                wrongs[j],
+            )
+        })
+        .collect();
     out
 }
 
@@ -329,6 +311,20 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
                                 100.0 * r.wrong_bits as f64 / r.bits.max(1) as f64,
                                 100.0 * r.scale_error,
                                 r.smoothing
+                            );
+                        }
+                        if a.bones {
+                            let mut worst = r.per_bone.clone();
+                            worst.sort_by(|x, y| y.1.total_cmp(&x.1));
+                            let list: Vec<String> = worst
+                                .iter()
+                                .take(6)
+                                .filter(|w| w.2 > 0)
+                                .map(|(n, mm, f)| format!("{n} {mm:.1} mm ({f} frames)"))
+                                .collect();
+                            println!(
+                                "  {name:>14} yaw {yaw:>5}: wrong bits cost: {}",
+                                list.join(", ")
                             );
                         }
                         all.extend(r.errors_mm);
