@@ -5,7 +5,7 @@
 use celcap::skeleton::bvh;
 use celcap::solve::{solve_observations, FrameObs, OrbitCamera, SolveOptions};
 use celcap::synth::{observe, Rng, View};
-use criterion::{criterion_group, criterion_main, Criterion};
+use criterion::{criterion_group, Criterion};
 use glam::DVec2;
 
 fn shot() -> (celcap::skeleton::Skeleton, Vec<FrameObs>, Vec<f64>, f64) {
@@ -60,4 +60,42 @@ fn bench(c: &mut Criterion) {
 }
 
 criterion_group!(benches, bench);
-criterion_main!(benches);
+
+/// CPU time of the process (every thread), seconds.
+fn cpu_seconds() -> f64 {
+    // SAFETY: getrusage writes into the struct it is given.
+    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
+    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
+    t(u.ru_utime) + t(u.ru_stime)
+}
+
+/// CPU time per solve (both threads counted): what a loaded machine's wall time hides.
+fn cpu_per_solve() {
+    let (skel, frames, times, ppu) = shot();
+    for (name, options) in [
+        ("estimated-scale", SolveOptions::default()),
+        (
+            "given-scale",
+            SolveOptions {
+                pixels_per_unit: Some(ppu),
+                ..Default::default()
+            },
+        ),
+    ] {
+        let reps = 100;
+        let (c0, w0) = (cpu_seconds(), std::time::Instant::now());
+        for _ in 0..reps {
+            std::hint::black_box(solve_observations(&skel, &frames, &times, &options).unwrap());
+        }
+        let cpu = (cpu_seconds() - c0) / reps as f64 * 1e3;
+        let wall = w0.elapsed().as_secs_f64() / reps as f64 * 1e3;
+        println!("solve_observations 1000x31 1px first-bits {name}: CPU {cpu:.2} ms per solve, wall {wall:.2} ms");
+    }
+}
+
+fn main() {
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+    cpu_per_solve();
+}
