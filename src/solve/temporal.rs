@@ -492,22 +492,18 @@ fn solve_bone(
             };
         }
         let base: Vec<f64> = (s..e).map(|f| parent_z[f]).collect();
-        let fixed_hint: Vec<Option<Depth>> = (s..e)
-            .map(|f| frames[f].depth.get(j).copied().flatten().or(hint[f]))
-            .collect();
-        let fixed_user = fixed;
-        let fixed = fixed_hint;
+        // The user's bits, else what the bone's sibling group says.
+        let constraints: Vec<Option<Depth>> = (s..e).map(|f| fixed[f - s].or(hint[f])).collect();
         let signs = infer_signs_stacked(
             &depth_abs,
             1,
             Some(&base),
             params.own_weight,
             OrderWeights::JERK,
-            &fixed,
+            &constraints,
             &prior,
         );
         last_sign = signs.last().copied();
-        let fixed = fixed_user;
         let mut z: Vec<f64> = depth_abs
             .iter()
             .zip(&signs)
@@ -578,6 +574,16 @@ fn plane_bone(input: &ShotInput, tracks: &Tracks, j: usize, p: usize, f: usize) 
     ))
 }
 
+/// In a sibling pattern `m` (bit i - 1 set: member i on the other side of member 0), member i's
+/// side relative to member 0's.
+fn pattern_sign(m: usize, i: usize) -> f64 {
+    if i > 0 && (m >> (i - 1)) & 1 == 1 {
+        -1.0
+    } else {
+        1.0
+    }
+}
+
 /// Near/far of sibling bones chosen together: the bones leaving one joint are rigid with each
 /// other (their rest offsets live in the same frame), so the angle between two of them fixes the
 /// product of their depths (`z_i z_j = o_i . o_j - d_i . d_j`), and only the whole group's
@@ -634,13 +640,7 @@ fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> 
                 // Patterns: bit i set = member i on the other side of member 0.
                 let mut best = (f64::INFINITY, 0usize, None);
                 for m in 0..(1usize << (k - 1)) {
-                    let sg = |i: usize| {
-                        if i > 0 && (m >> (i - 1)) & 1 == 1 {
-                            -1.0
-                        } else {
-                            1.0
-                        }
-                    };
+                    let sg = |i: usize| pattern_sign(m, i);
                     // The group sign the user's bits ask for (None: free), or a conflict.
                     let mut g: Option<f64> = None;
                     let mut ok = true;
@@ -671,12 +671,7 @@ fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> 
                 let m = best.1;
                 pats[f - s] = m;
                 for i in 0..k {
-                    let sg = if i > 0 && (m >> (i - 1)) & 1 == 1 {
-                        -1.0
-                    } else {
-                        1.0
-                    };
-                    z[(f - s) * k + i] = sg * a[i];
+                    z[(f - s) * k + i] = pattern_sign(m, i) * a[i];
                 }
                 fixed[f - s] = best.2.map(Depth::from_dz);
             }
@@ -697,12 +692,7 @@ fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> 
                     if z[(f - s) * k + i].abs() <= 1e-6 * skel.bone_length(c) {
                         continue;
                     }
-                    let sg = if i > 0 && (m >> (i - 1)) & 1 == 1 {
-                        -1.0
-                    } else {
-                        1.0
-                    };
-                    out[c][f] = Some(Depth::from_dz(g[f - s].sign() * sg));
+                    out[c][f] = Some(Depth::from_dz(g[f - s].sign() * pattern_sign(m, i)));
                 }
             }
         }
