@@ -185,3 +185,57 @@ fn bad_requests_exit_2_and_leave_files_alone() {
         .code(2)
         .stderr(contains("broken.json"));
 }
+
+/// A picture that cannot be read at the third frame leaves the output folder as it was: the
+/// frames of an earlier run are not half replaced, and no staging folder is left behind.
+#[test]
+fn a_bad_picture_late_in_the_shot_leaves_the_frames_folder_as_it_was() {
+    let dir = tempfile::tempdir().unwrap();
+    let pics = dir.path().join("pics");
+    std::fs::create_dir(&pics).unwrap();
+    let good = data("drawings/char1/mask.png");
+    std::fs::copy(&good, pics.join("p_1.png")).unwrap();
+    std::fs::copy(&good, pics.join("p_2.png")).unwrap();
+    std::fs::copy(data("bad/images/truncated.png"), pics.join("p_3.png")).unwrap();
+    let shot = dir.path().join("shot.yaml");
+    std::fs::write(
+        &shot,
+        "format: celcap-session/1\nskeleton: human\nsource:\n  frames: pics/p_*.png\n  fps: 24.0\nframes:\n  0:\n    key: true\n    joints:\n      Hips: 10.0 10.0\n      Spine: 10.0 8.0\n# end of celcap session\n",
+    )
+    .unwrap();
+    let out = dir.path().join("frames");
+    std::fs::create_dir(&out).unwrap();
+    let earlier: Vec<(String, Vec<u8>)> = (0..3)
+        .map(|k| {
+            (
+                format!("frame_{k:05}.png"),
+                format!("earlier run {k}").into_bytes(),
+            )
+        })
+        .collect();
+    for (n, b) in &earlier {
+        std::fs::write(out.join(n), b).unwrap();
+    }
+    cargo_bin_cmd!("celcap")
+        .args(["render", "--side-by-side", "-o"])
+        .arg(&out)
+        .arg(&shot)
+        .assert()
+        .code(2)
+        .stderr(contains("p_3.png"));
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .collect();
+    names.sort();
+    assert_eq!(
+        names,
+        earlier.iter().map(|e| e.0.clone()).collect::<Vec<_>>()
+    );
+    for (n, b) in &earlier {
+        assert!(
+            std::fs::read(out.join(n)).unwrap() == *b,
+            "{n} was replaced"
+        );
+    }
+}

@@ -217,6 +217,29 @@ fn progress(n: u64) -> ProgressBar {
     bar
 }
 
+/// A folder of this run's frames inside the output folder, removed when dropped.
+struct Staging(PathBuf);
+
+impl Staging {
+    fn new(dir: &Path) -> Result<Staging> {
+        let stamp = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos());
+        let p = dir.join(format!(".celcap-render-{}-{stamp}", std::process::id()));
+        std::fs::create_dir(&p).map_err(|e| Error::io(&p, e))?;
+        Ok(Staging(p))
+    }
+    fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for Staging {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
 /// The PNG frames, rendered and encoded on every core, each written atomically.
 fn write_frames(
     job: &RenderJob,
@@ -232,13 +255,21 @@ fn write_frames(
         .map_or(1, |m| m.to_string().len())
         .max(5);
     let name = |k: usize| format!("frame_{:0digits$}.png", indices[k]);
+    // Every frame goes to a staging folder inside `dir` first and is moved into place only when
+    // all of them rendered: a bad picture at frame 900 leaves the folder as it was, not half of
+    // this run over half of the last one. (Dropping the staging folder removes it.)
+    let staging = Staging::new(dir)?;
     selected.par_iter().try_for_each(|&k| -> Result<()> {
         let img = job.render(k)?;
         let png = encode_png(&img)?;
-        super::write_atomic(&dir.join(name(k)), &png)?;
+        super::write_atomic(&staging.path().join(name(k)), &png)?;
         bar.inc(1);
         Ok(())
     })?;
+    for &k in selected {
+        let to = dir.join(name(k));
+        std::fs::rename(staging.path().join(name(k)), &to).map_err(|e| Error::io(&to, e))?;
+    }
     // Frames of an earlier run stay (nothing of the user's is deleted), but say so.
     let ours: std::collections::HashSet<String> = selected.iter().map(|&k| name(k)).collect();
     let others = std::fs::read_dir(dir)
