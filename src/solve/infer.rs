@@ -274,6 +274,26 @@ mod tests {
     }
 
     #[test]
+    fn a_group_keeps_its_side_when_one_of_its_bones_bounces_off_the_plane() {
+        // Component 0 bounces off the plane (a V: read alone, a crossing), component 1 stays
+        // well clear of it and decides for both.
+        let n = 21;
+        let mut z = Vec::new();
+        for f in 0..n {
+            let t = f as f64 - 10.0;
+            z.push(0.003 + 0.05 * t.abs());
+            z.push(0.8 - 0.001 * t * t);
+        }
+        let mut fixed = vec![None; n];
+        fixed[0] = Some(Depth::Near);
+        let alone: Vec<f64> = z.iter().step_by(2).copied().collect();
+        let s1 = infer_signs(&alone, &fixed, &vec![[0.0; 2]; n]);
+        assert!(s1.iter().any(|&d| d == Depth::Far), "read alone it crosses: {s1:?}");
+        let s = infer_signs_stacked(&z, 2, None, 1.0, OrderWeights::JERK, &fixed, &[]);
+        assert!(s.iter().all(|&d| d == Depth::Near), "{s:?}");
+    }
+
+    #[test]
     fn a_touch_keeps_the_side() {
         // The depth comes close to the picture plane at frame 10 and goes back.
         let z: Vec<f64> = (0..21)
