@@ -288,10 +288,7 @@ mod tests {
         fixed[0] = Some(Depth::Near);
         let alone: Vec<f64> = z.iter().step_by(2).copied().collect();
         let s1 = infer_signs(&alone, &fixed, &vec![[0.0; 2]; n]);
-        assert!(
-            s1.iter().any(|&d| d == Depth::Far),
-            "read alone it crosses: {s1:?}"
-        );
+        assert!(s1.contains(&Depth::Far), "read alone it crosses: {s1:?}");
         let s = infer_signs_stacked(&z, 2, None, 1.0, OrderWeights::JERK, &fixed, &[]);
         assert!(s.iter().all(|&d| d == Depth::Near), "{s:?}");
     }
