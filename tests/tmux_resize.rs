@@ -4,111 +4,10 @@
 //! The process must exit 0, the pane never show a panic, and the saved session hold the edit.
 //! Skipped (with a message) when tmux is not installed.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
-fn bin() -> PathBuf {
-    PathBuf::from(env!("CARGO_BIN_EXE_celcap"))
-}
-
-fn have_tmux() -> bool {
-    let ok = Command::new("tmux")
-        .arg("-V")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if ok && !null_is_a_device() {
-        // tmux's server cannot start without it ("server exited unexpectedly").
-        eprintln!("SKIPPED: /dev/null is not a character device (something replaced it with a file), so tmux cannot start");
-        return false;
-    }
-    ok
-}
-
-#[cfg(unix)]
-fn null_is_a_device() -> bool {
-    use std::os::unix::fs::FileTypeExt;
-    std::fs::metadata("/dev/null").is_ok_and(|m| m.file_type().is_char_device())
-}
-
-#[cfg(not(unix))]
-fn null_is_a_device() -> bool {
-    true
-}
-
-struct Tmux {
-    socket: String,
-    /// An empty configuration (the user's is not read).
-    conf: PathBuf,
-}
-
-impl Tmux {
-    fn cmd(&self, args: &[&str]) -> std::process::Output {
-        Command::new("tmux")
-            .args(["-L", &self.socket, "-f"])
-            .arg(&self.conf)
-            .args(args)
-            .output()
-            .expect("tmux runs")
-    }
-
-    fn capture(&self) -> String {
-        String::from_utf8_lossy(&self.cmd(&["capture-pane", "-p", "-t", "rs"]).stdout).into_owned()
-    }
-
-    fn wait_for(&self, what: &str) -> String {
-        let t = Instant::now();
-        loop {
-            let s = self.capture();
-            if s.contains(what) {
-                return s;
-            }
-            if t.elapsed() > Duration::from_secs(30) {
-                panic!("timed out waiting for {what:?}; the screen:\n{s}");
-            }
-            std::thread::sleep(Duration::from_millis(100));
-        }
-    }
-
-    fn keys(&self, keys: &[&str]) {
-        let mut a = vec!["send-keys", "-t", "rs"];
-        a.extend_from_slice(keys);
-        assert!(self.cmd(&a).status.success());
-    }
-
-    fn resize(&self, w: u16, h: u16) {
-        let (w, h) = (w.to_string(), h.to_string());
-        let o = self.cmd(&["resize-window", "-t", "rs", "-x", &w, "-y", &h]);
-        assert!(
-            o.status.success(),
-            "resize to {w}x{h}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-    }
-}
-
-impl Drop for Tmux {
-    fn drop(&mut self) {
-        let _ = self.cmd(&["kill-server"]);
-    }
-}
-
-fn make_session(dir: &Path) -> PathBuf {
-    let frames = dir.join("frames");
-    std::fs::create_dir_all(&frames).unwrap();
-    let pic =
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/drawings/char1/texture.png");
-    for i in 0..3 {
-        std::fs::copy(&pic, frames.join(format!("f{i}.png"))).unwrap();
-    }
-    let path = dir.join("shot.yaml");
-    std::fs::write(
-        &path,
-        "format: celcap-session/1\nskeleton: human\nsource:\n  frames: frames\n  fps: 12\n# end of celcap session\n",
-    )
-    .unwrap();
-    path
-}
+mod common;
+use common::{have_tmux, start_annotate};
 
 /// What a crash would leave on the pane: the panic message or the error the UI prints after one.
 fn crashed(screen: &str) -> bool {
@@ -118,38 +17,16 @@ fn crashed(screen: &str) -> bool {
 #[test]
 fn annotate_survives_a_storm_of_resizes_in_tmux() {
     if !have_tmux() {
-        eprintln!("SKIPPED: tmux is not installed (the end-to-end terminal test needs it)");
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let path = make_session(dir.path());
     let rc = dir.path().join("rc");
-    let conf = dir.path().join("tmux.conf");
-    std::fs::write(&conf, "").unwrap();
-    let tmux = Tmux {
-        socket: format!("celcap-resize-{}", std::process::id()),
-        conf,
-    };
-    let script = format!(
-        "cd '{}' && env XDG_CONFIG_HOME='{}' '{}' annotate shot.yaml; echo $? > '{}'; sleep 60",
-        dir.path().display(),
-        dir.path().display(),
-        bin().display(),
-        rc.display()
+    let (tmux, path, _) = start_annotate(
+        dir.path(),
+        "resize",
+        "",
+        &format!("echo $rc > '{}'", rc.display()),
     );
-    let o = tmux.cmd(&[
-        "new-session",
-        "-d",
-        "-s",
-        "rs",
-        "-x",
-        "160",
-        "-y",
-        "48",
-        &script,
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    tmux.wait_for("20 not placed yet");
     // Place Hips at the cursor (the picture's centre, 254, 301).
     tmux.keys(&["Enter"]);
     tmux.wait_for("19 not placed yet");
@@ -207,16 +84,7 @@ fn annotate_survives_a_storm_of_resizes_in_tmux() {
     tmux.keys(&["Right"]);
     tmux.wait_for("Hips at 255.0, 301.0");
     tmux.keys(&["q"]);
-    let t = Instant::now();
-    while !rc.exists() {
-        assert!(
-            t.elapsed() < Duration::from_secs(30),
-            "celcap did not quit: {}",
-            tmux.capture()
-        );
-        std::thread::sleep(Duration::from_millis(100));
-    }
-    std::thread::sleep(Duration::from_millis(100));
+    tmux.wait_for_file(&rc);
     let screen = tmux.capture();
     assert!(!crashed(&screen), "{screen}");
     assert_eq!(
