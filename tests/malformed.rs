@@ -8,6 +8,9 @@ use std::path::{Path, PathBuf};
 
 use assert_cmd::Command;
 
+mod common;
+use common::png_chunk;
+
 /// A small, valid keypoints file for the human skeleton (what an OBJ mesh is exported with).
 const KEYPOINTS: &str = r#"{"format": "celcap-keypoints/1", "frames": [{"index": 0, "joints": {"Hips": [500, 500], "Spine": [500, 440], "Chest": [502, 380], "Neck": [503, 330], "LeftHip": [540, 510], "LeftKnee": [545, 640]}}]}"#;
 
@@ -151,25 +154,6 @@ fn every_malformed_input_is_refused_cleanly() {
         count >= 30,
         "the corpus has {count} files; keep at least 30"
     );
-}
-
-/// PNG chunk: length, type, data, CRC-32 of type and data.
-fn png_chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
-    out.extend((data.len() as u32).to_be_bytes());
-    out.extend(kind);
-    out.extend(data);
-    let mut crc = 0xffff_ffffu32;
-    for &b in kind.iter().chain(data) {
-        crc ^= b as u32;
-        for _ in 0..8 {
-            crc = if crc & 1 != 0 {
-                (crc >> 1) ^ 0xedb8_8320
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    out.extend((!crc).to_be_bytes());
 }
 
 /// Writes the pictures of `tests/data/bad/images/` (run once, the files are committed):

@@ -6,24 +6,8 @@ use std::io::Write;
 
 use assert_cmd::Command;
 
-fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
-    out.extend((data.len() as u32).to_be_bytes());
-    out.extend(kind);
-    out.extend(data);
-    // The CRC is not checked before the size: any value does for these tests.
-    let mut crc = 0xffff_ffffu32;
-    for &b in kind.iter().chain(data) {
-        crc ^= b as u32;
-        for _ in 0..8 {
-            crc = if crc & 1 != 0 {
-                (crc >> 1) ^ 0xedb8_8320
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    out.extend((!crc).to_be_bytes());
-}
+mod common;
+use common::png_chunk;
 
 fn bomb_png() -> Vec<u8> {
     let mut png = vec![0x89, b'P', b'N', b'G', 0x0d, 0x0a, 0x1a, 0x0a];
@@ -31,14 +15,14 @@ fn bomb_png() -> Vec<u8> {
     ihdr.extend(60_000u32.to_be_bytes());
     ihdr.extend(60_000u32.to_be_bytes());
     ihdr.extend([8, 6, 0, 0, 0]); // 8-bit RGBA
-    chunk(&mut png, b"IHDR", &ihdr);
+    png_chunk(&mut png, b"IHDR", &ihdr);
     // A tiny deflate stream of zeros: the header alone claims 14 GB.
-    chunk(
+    png_chunk(
         &mut png,
         b"IDAT",
         &[0x78, 0x9c, 0x63, 0x00, 0x00, 0x00, 0x01, 0x00, 0x01],
     );
-    chunk(&mut png, b"IEND", &[]);
+    png_chunk(&mut png, b"IEND", &[]);
     png
 }
 

@@ -1,6 +1,6 @@
-//! What the terminal tests share: `celcap annotate` started in a tmux server of its own (an
-//! empty configuration, a socket named after the test), driven with send-keys and read with
-//! capture-pane.
+//! What several test files share: for the terminal tests, `celcap annotate` started in a tmux
+//! server of its own (an empty configuration, a socket named after the test), driven with
+//! send-keys and read with capture-pane; for the hostile-picture tests, PNG chunks written by hand.
 
 #![allow(dead_code)] // each test file uses its own part
 
@@ -173,4 +173,23 @@ pub fn start_annotate(dir: &Path, tag: &str, env: &str, after: &str) -> (Tmux, P
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     tmux.wait_for("20 not placed yet");
     (tmux, path, pid)
+}
+
+/// Appends a PNG chunk: length, type, data, CRC-32 of type and data.
+pub fn png_chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
+    out.extend((data.len() as u32).to_be_bytes());
+    out.extend(kind);
+    out.extend(data);
+    let mut crc = 0xffff_ffffu32;
+    for &b in kind.iter().chain(data) {
+        crc ^= b as u32;
+        for _ in 0..8 {
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0xedb8_8320
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    out.extend((!crc).to_be_bytes());
 }
