@@ -20,6 +20,9 @@ use celcap::synth::{observe, Rng, View as SynthView};
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
+mod common;
+use common::process_cpu_seconds;
+
 fn arg(name: &str, default: usize) -> usize {
     let args: Vec<String> = std::env::args().collect();
     args.iter()
@@ -29,25 +32,15 @@ fn arg(name: &str, default: usize) -> usize {
         .unwrap_or(default)
 }
 
-/// CPU seconds this process has used (user + system), from /proc on Linux; `None` elsewhere.
-fn cpu_seconds() -> Option<f64> {
-    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
-    // Fields after the command name (which is in parentheses): utime is the 12th, stime the 13th.
-    let rest = &stat[stat.rfind(')')? + 2..];
-    let f: Vec<&str> = rest.split_whitespace().collect();
-    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
-    Some(ticks / 100.0) // USER_HZ is 100 on Linux
-}
-
 /// Best and median wall time of `runs` runs, and the CPU time of the best one.
 fn time<T>(runs: usize, mut f: impl FnMut() -> T) -> (Duration, Duration, Option<f64>) {
     let mut v: Vec<(Duration, Option<f64>)> = (0..runs)
         .map(|_| {
-            let c = cpu_seconds();
+            let c = process_cpu_seconds();
             let t = Instant::now();
             std::hint::black_box(f());
             let wall = t.elapsed();
-            (wall, c.zip(cpu_seconds()).map(|(a, b)| b - a))
+            (wall, c.zip(process_cpu_seconds()).map(|(a, b)| b - a))
         })
         .collect();
     v.sort_by_key(|x| x.0);

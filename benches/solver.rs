@@ -8,6 +8,9 @@ use celcap::synth::{observe, Rng, View};
 use criterion::{criterion_group, Criterion};
 use glam::DVec2;
 
+mod common;
+use common::process_cpu_seconds;
+
 fn shot() -> (celcap::skeleton::Skeleton, Vec<FrameObs>, Vec<f64>, f64) {
     let src = std::fs::read_to_string(concat!(
         env!("CARGO_MANIFEST_DIR"),
@@ -61,15 +64,6 @@ fn bench(c: &mut Criterion) {
 
 criterion_group!(benches, bench);
 
-/// CPU time of the process (every thread), seconds.
-fn cpu_seconds() -> f64 {
-    // SAFETY: getrusage writes into the struct it is given.
-    let mut u: libc::rusage = unsafe { std::mem::zeroed() };
-    unsafe { libc::getrusage(libc::RUSAGE_SELF, &mut u) };
-    let t = |v: libc::timeval| v.tv_sec as f64 + v.tv_usec as f64 * 1e-6;
-    t(u.ru_utime) + t(u.ru_stime)
-}
-
 /// CPU time per solve (both threads counted): what a loaded machine's wall time hides.
 fn cpu_per_solve() {
     let (skel, frames, times, ppu) = shot();
@@ -84,11 +78,13 @@ fn cpu_per_solve() {
         ),
     ] {
         let reps = 100;
-        let (c0, w0) = (cpu_seconds(), std::time::Instant::now());
+        let (c0, w0) = (process_cpu_seconds(), std::time::Instant::now());
         for _ in 0..reps {
             std::hint::black_box(solve_observations(&skel, &frames, &times, &options).unwrap());
         }
-        let cpu = (cpu_seconds() - c0) / reps as f64 * 1e3;
+        let cpu = c0
+            .zip(process_cpu_seconds())
+            .map_or(f64::NAN, |(a, b)| (b - a) / reps as f64 * 1e3);
         let wall = w0.elapsed().as_secs_f64() / reps as f64 * 1e3;
         println!("solve_observations 1000x31 1px first-bits {name}: CPU {cpu:.2} ms per solve, wall {wall:.2} ms");
     }
