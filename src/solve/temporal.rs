@@ -435,7 +435,7 @@ fn solve_bone(
         0.0
     };
     let noise_var = 2.0 * noise * noise;
-    let (rel, rel_lam) = (&tracks.rel, &tracks.lam);
+    let rel_lam = &tracks.lam;
     let mut out = BoneOut {
         bone: vec![None; nf],
         bits: vec![None; nf],
@@ -445,20 +445,11 @@ fn solve_bone(
     let r = skel.bone_length(j);
     let fixed_bppu = (input.scales.len() == 1).then(|| input.scales[0].bone_ppu(skel, j));
     let bppu = |f: usize| fixed_bppu.unwrap_or_else(|| input.scales_at(f).bone_ppu(skel, j));
-    let drawn = |f: usize| -> Option<DVec2> {
-        let b = bppu(f);
-        if !(b.is_finite() && b > 0.0) {
-            return None;
-        }
-        let smooth = rel[j][f]? - rel[p][f]?;
-        let d = click(&frames[f], j)? - click(&frames[f], p)?;
-        // Drawings too large for f64 at this scale leave the bone unsolved on that frame.
-        ((d.length() / b).is_finite() && (smooth.length() / b).is_finite()).then_some(d)
-    };
+    let drawn = |f: usize| bone_drawing(input, tracks, j, p, f, bppu(f));
     let mut last_sign: Option<Depth> = None;
     for (s, e) in runs(nf, |f| drawn(f).is_some()) {
         let len = e - s;
-        let raw: Vec<DVec2> = (s..e).map(|f| drawn(f).unwrap()).collect();
+        let (raw, plane): (Vec<DVec2>, Vec<DVec2>) = (s..e).map(|f| drawn(f).unwrap()).unzip();
         // Clamps as the user drew them.
         for (k, d) in raw.iter().enumerate() {
             let f = s + k;
@@ -471,12 +462,6 @@ fn solve_bone(
         let xs: Vec<f64> = raw.iter().map(|d| d.x).collect();
         let ys: Vec<f64> = raw.iter().map(|d| d.y).collect();
         let lam = strength(&xs, &ys, noise_var, params.xy_gain);
-        let plane: Vec<DVec2> = (s..e)
-            .map(|f| {
-                let d = rel[j][f].unwrap() - rel[p][f].unwrap();
-                pixel_delta_to_plane(d, bppu(f))
-            })
-            .collect();
         let depth_abs: Vec<f64> = plane.iter().map(|q| bone_depth(r, q.length()).0).collect();
         let fixed: Vec<Option<Depth>> = (s..e)
             .map(|f| frames[f].depth.get(j).copied().flatten())
@@ -559,19 +544,25 @@ fn solve_bone(
     out
 }
 
-/// The bone from `p` to `j` at frame f in the picture plane (skeleton units), from the smoothed
-/// tracks.
-fn plane_bone(input: &ShotInput, tracks: &Tracks, j: usize, p: usize, f: usize) -> Option<DVec2> {
-    let b = input.scales_at(f).bone_ppu(input.skeleton, j);
-    if !(b.is_finite() && b > 0.0) {
+/// The bone from `p` to `j` at frame f, where it can be solved: as clicked (pixels) and in the
+/// picture plane from the smoothed tracks (skeleton units, at `bone_ppu` pixels per unit).
+/// `None` without both clicks, a usable scale, or a drawing f64 can hold at that scale (such a
+/// frame leaves the bone unsolved).
+fn bone_drawing(
+    input: &ShotInput,
+    tracks: &Tracks,
+    j: usize,
+    p: usize,
+    f: usize,
+    bone_ppu: f64,
+) -> Option<(DVec2, DVec2)> {
+    if !(bone_ppu.is_finite() && bone_ppu > 0.0) {
         return None;
     }
-    click(&input.frames[f], j)?;
-    click(&input.frames[f], p)?;
-    Some(pixel_delta_to_plane(
-        tracks.rel[j][f]? - tracks.rel[p][f]?,
-        b,
-    ))
+    let smooth = tracks.rel[j][f]? - tracks.rel[p][f]?;
+    let d = click(&input.frames[f], j)? - click(&input.frames[f], p)?;
+    ((d.length() / bone_ppu).is_finite() && (smooth.length() / bone_ppu).is_finite())
+        .then(|| (d, pixel_delta_to_plane(smooth, bone_ppu)))
 }
 
 /// In a sibling pattern `m` (bit i - 1 set: member i on the other side of member 0), member i's
@@ -618,7 +609,10 @@ fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> 
         let drawn = |f: usize| -> Option<Vec<DVec2>> {
             members
                 .iter()
-                .map(|&c| plane_bone(input, tracks, c, p, f))
+                .map(|&c| {
+                    let b = input.scales_at(f).bone_ppu(skel, c);
+                    bone_drawing(input, tracks, c, p, f, b).map(|(_, q)| q)
+                })
                 .collect()
         };
         for (s, e) in runs(nf, |f| drawn(f).is_some()) {
