@@ -168,8 +168,25 @@ pub fn run_one(
     };
     out.scale_error = solved.scales.pixels_per_unit / ppu - 1.0;
     out.smoothing = solved.smoothing;
+    // Per bone: what its wrong bits cost (twice its true depth, over every joint it carries).
+    let nj = skel.len();
+    let mut cost = vec![0.0; nj];
+    let mut wrongs = vec![0usize; nj];
+    let carried: Vec<usize> = (0..nj)
+        .map(|j| (0..nj).filter(|&k| skel.is_descendant(k, j)).count())
+        .collect();
     for (f, (w, pose)) in worlds.iter().zip(&solved.solution.poses).enumerate() {
         let truth: Vec<DVec3> = w.iter().map(|&p| to_view(&view, p)).collect();
+        for j in 1..nj {
+            let Some(p) = skel.joints[j].parent else {
+                continue;
+            };
+            if truth_bits[f][j] != solved.solution.bits[f].get(j).copied() {
+                cost[j] +=
+                    2.0 * (truth[j].z - truth[p].z).abs() / span * 1700.0 * carried[j] as f64;
+                wrongs[j] += 1;
+            }
+        }
         let Some(root) = pose.joints[0] else { continue };
         for (j, p) in pose.joints.iter().enumerate().skip(1) {
             let Some(p) = p else { continue };
@@ -185,25 +202,7 @@ pub fn run_one(
             }
         }
     }
-    // Per bone: what its wrong bits cost (twice its true depth, over every joint it carries).
-    let nj = skel.len();
-    let mut cost = vec![0.0; nj];
-    let mut wrongs = vec![0usize; nj];
-    let mut total = 0usize;
-    for (f, w) in worlds.iter().enumerate() {
-        let truth: Vec<DVec3> = w.iter().map(|&p| to_view(&view, p)).collect();
-        for j in 1..nj {
-            total += 1;
-            let Some(p) = skel.joints[j].parent else {
-                continue;
-            };
-            if truth_bits[f][j] != solved.solution.bits[f].get(j).copied() {
-                let carried = (0..nj).filter(|&k| skel.is_descendant(k, j)).count();
-                cost[j] += 2.0 * (truth[j].z - truth[p].z).abs() / span * 1700.0 * carried as f64;
-                wrongs[j] += 1;
-            }
-        }
-    }
+    let total = worlds.len().min(solved.solution.poses.len()) * nj.saturating_sub(1);
     out.per_bone = (1..nj)
         .map(|j| {
             (
