@@ -145,6 +145,25 @@ impl Skeleton {
             .map(|(i, _)| i)
     }
 
+    /// The bones leaving a joint that are rigid with each other: its children's bones of non-zero
+    /// length, and through a zero-length child (a joint at the same place, as the hip joints of
+    /// CMU motion capture) that child's own, whose offsets then start at this joint too.
+    pub fn rigid_children(&self, joint: usize) -> Vec<usize> {
+        let mut out = Vec::new();
+        let mut stack: Vec<usize> = self.children(joint).collect();
+        stack.reverse();
+        while let Some(c) = stack.pop() {
+            if self.bone_length(c) > 0.0 {
+                out.push(c);
+            } else {
+                let mut more: Vec<usize> = self.children(c).collect();
+                more.reverse();
+                stack.extend(more);
+            }
+        }
+        out
+    }
+
     /// The bones (each named by its end joint): every joint but the root.
     pub fn bones(&self) -> impl Iterator<Item = usize> + '_ {
         (0..self.joints.len()).filter(|&j| self.joints[j].parent.is_some())

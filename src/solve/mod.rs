@@ -15,6 +15,7 @@ pub mod camera;
 pub mod frame;
 pub mod infer;
 pub mod pipeline;
+pub mod prior;
 pub mod robust;
 pub mod root;
 pub mod scale;

@@ -20,10 +20,11 @@
 //! Strength 0 (no noise) is the paper's per-frame answer with the inferred bits
 //! ([`super::solve_frame`]).
 
-use glam::{DVec2, DVec3};
+use glam::{DMat3, DVec2, DVec3};
 
 use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
 use super::infer::{infer_signs_stacked, OrderWeights};
+use super::prior::{frame_rotation, front_cost, hinge_cost, hinges, pair_misfit, rigid_pair, Hinge};
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair, smooth_series};
 use super::Depth;
@@ -316,6 +317,8 @@ pub fn solve_shot_with_tracks(
     }
     let zeros = vec![0.0; nf];
     let hints = sibling_hints(input, tracks);
+    let hinges = hinges(skel);
+    let rotations = body_rotations(input, tracks, &hints, &hinges, noise);
     let run_group = |g: usize| -> Vec<(usize, BoneOut)> {
         let mut done: Vec<(usize, BoneOut)> = Vec::new();
         for (j, &gj) in group.iter().enumerate().skip(1) {
@@ -331,7 +334,20 @@ pub fn solve_shot_with_tracks(
                     None => &zeros,
                 }
             };
-            let o = solve_bone(input, params, tracks, j, p, parent_z, &hints[j]);
+            // A hinge on this bone, with the upper bone as solved and the body's turn.
+            let hinge = hinges.iter().find(|h| h.lower == j).and_then(|h| {
+                let (_, upper) = done.iter().find(|(k, _)| *k == h.joint)?;
+                let rot = rotations[hinges.iter().position(|g| std::ptr::eq(g, h))?].as_ref()?;
+                Some(HingeInput {
+                    hinge: h,
+                    upper: &upper.bone,
+                    rot,
+                })
+            });
+            let front = hinges.iter().enumerate().find(|(_, h)| h.joint == j).and_then(|(i, h)| {
+                Some((h.front?, rotations[i].as_ref()?.as_slice()))
+            });
+            let o = solve_bone(input, params, tracks, j, p, parent_z, &hints[j], hinge, front);
             done.push((j, o));
         }
         done
@@ -416,7 +432,30 @@ struct BoneOut {
     clamps: Vec<(usize, Clamp)>,
 }
 
+/// A hinge prior on the bone being solved: the upper bone as solved and, per frame, the rotation
+/// of the body part that carries the hinge's side.
+struct HingeInput<'a> {
+    hinge: &'a Hinge,
+    upper: &'a [Option<DVec3>],
+    rot: &'a [Option<DMat3>],
+}
+
+/// Weight of a hinge prior's cost (the squared sine of a fold to the wrong side beyond
+/// [`HINGE_MARGIN`], times the bone's squared length) against the squared jerk of the depth.
+pub const HINGE_WEIGHT: f64 = 1.0;
+/// How far (sine of the angle) a lower bone may fold to the wrong side for free: the hinge's
+/// side is carried to the frame without the upper bone's twist, and a real elbow has some.
+pub const HINGE_MARGIN: f64 = 0.15;
+
+/// Weight of the prior that an upper bone (thigh, upper arm) does not point behind the body
+/// ([`front_cost`]), as [`HINGE_WEIGHT`].
+pub const FRONT_WEIGHT: f64 = 1.0;
+/// How far behind the body (cosine with the forward direction) an upper bone may point for free:
+/// a thigh or an arm swings back some 30 degrees.
+pub const FRONT_MARGIN: f64 = 0.3;
+
 /// Solves one bone over the shot: `parent_z` is its parent's depth relative to the root.
+#[allow(clippy::too_many_arguments)]
 fn solve_bone(
     input: &ShotInput,
     params: &TemporalParams,
@@ -425,6 +464,8 @@ fn solve_bone(
     p: usize,
     parent_z: &[f64],
     hint: &[Option<Depth>],
+    hinge: Option<HingeInput>,
+    front: Option<(DVec3, &[Option<DMat3>])>,
 ) -> BoneOut {
     let skel = input.skeleton;
     let frames = input.frames;
@@ -475,6 +516,30 @@ fn solve_bone(
                 Depth::Near => [0.0, tiny],
                 Depth::Far => [tiny, 0.0],
             };
+        }
+        if let Some(h) = &hinge {
+            for (k, pr) in prior.iter_mut().enumerate() {
+                let f = s + k;
+                let (Some(up), Some(rot)) = (h.upper[f], h.rot[f]) else {
+                    continue;
+                };
+                for (side, d) in [(0, Depth::Near), (1, Depth::Far)] {
+                    let lower = DVec3::new(plane[k].x, plane[k].y, d.sign() * depth_abs[k]);
+                    pr[side] += HINGE_WEIGHT
+                        * r
+                        * r
+                        * hinge_cost(skel, h.hinge, rot, up, lower, HINGE_MARGIN);
+                }
+            }
+        }
+        if let Some((fw, rots)) = front {
+            for (k, pr) in prior.iter_mut().enumerate() {
+                let Some(rot) = rots[s + k] else { continue };
+                for (side, d) in [(0, Depth::Near), (1, Depth::Far)] {
+                    let b = DVec3::new(plane[k].x, plane[k].y, d.sign() * depth_abs[k]);
+                    pr[side] += FRONT_WEIGHT * r * r * front_cost(fw, rot, b, FRONT_MARGIN);
+                }
+            }
         }
         let base: Vec<f64> = (s..e).map(|f| parent_z[f]).collect();
         // The user's bits, else what the bone's sibling group says.
@@ -587,10 +652,7 @@ fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> 
     let nj = skel.len();
     let mut out = vec![vec![None; nf]; nj];
     for p in 0..nj {
-        let mut members: Vec<usize> = skel
-            .children(p)
-            .filter(|&c| skel.bone_length(c) > 0.0)
-            .collect();
+        let mut members = skel.rigid_children(p);
         if members.len() < 2 {
             continue;
         }
@@ -692,4 +754,70 @@ fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> 
         }
     }
     out
+}
+
+/// Above this misfit ([`pair_misfit`]) in a frame, beyond what the click noise explains, a rigid
+/// pair is not rigid there.
+const RIGID_MISFIT: f64 = 0.05;
+/// A pair misfit in more than this share of the frames it is drawn in is not taken as rigid.
+const RIGID_SHARE: f64 = 0.2;
+
+/// The rotation from the rest pose, per frame, of the body part that carries each hinge's side
+/// (by index into `hinges`; `None`: no joint of [`Hinge::frames`] is rigid in this shot): from the
+/// 3D vectors of the joint's rigid pair, their depths signed as their sibling group chose
+/// ([`sibling_hints`]; a bone without a hint lies in the picture plane).
+fn body_rotations(
+    input: &ShotInput,
+    tracks: &Tracks,
+    hints: &[Vec<Option<Depth>>],
+    hinges: &[Hinge],
+    noise_px: f64,
+) -> Vec<Option<Vec<Option<DMat3>>>> {
+    let skel = input.skeleton;
+    let nf = input.frames.len();
+    // Per frame joint looked at: its rotations, or None when the shot shows it is not rigid.
+    let mut seen: Vec<(usize, Option<usize>)> = Vec::new();
+    let mut all: Vec<Vec<Option<DMat3>>> = Vec::new();
+    let mut rotations_of = |a: usize| -> Option<usize> {
+        if let Some((_, k)) = seen.iter().find(|(b, _)| *b == a) {
+            return *k;
+        }
+        let pair = rigid_pair(skel, a)?;
+        let drawn = |c: usize, f: usize| -> Option<(DVec2, f64)> {
+            let bp = input.scales_at(f).bone_ppu(skel, c);
+            let (_, q) = bone_drawing(input, tracks, c, a, f, bp)?;
+            Some((q, bone_depth(skel.bone_length(c), q.length()).0))
+        };
+        let (mut n, mut bad) = (0usize, 0usize);
+        let mut rots = vec![None; nf];
+        for (f, slot) in rots.iter_mut().enumerate() {
+            let (Some((qa, za)), Some((qb, zb))) = (drawn(pair.0, f), drawn(pair.1, f)) else {
+                continue;
+            };
+            n += 1;
+            // The noise left in the smoothed drawings, relative as the misfit is (3 sigmas).
+            let bp = input.scales_at(f).bone_ppu(skel, pair.0);
+            let left = |c: usize| noise_px * (2.0 * variance_ratio(tracks.lam[c])).sqrt() / bp;
+            let (ra, rb) = (skel.bone_length(pair.0), skel.bone_length(pair.1));
+            let tol = RIGID_MISFIT + 3.0 * (left(pair.0) * rb + left(pair.1) * ra) / (ra * rb);
+            if pair_misfit(skel, pair, qa, qb, za, zb) > tol {
+                bad += 1;
+            }
+            let signed = |c: usize, q: DVec2, z: f64| {
+                DVec3::new(q.x, q.y, hints[c][f].map_or(0.0, |d| d.sign() * z))
+            };
+            *slot = frame_rotation(skel, pair, signed(pair.0, qa, za), signed(pair.1, qb, zb));
+        }
+        let k = (n > 0 && (bad as f64) <= RIGID_SHARE * n as f64).then(|| {
+            all.push(rots);
+            all.len() - 1
+        });
+        seen.push((a, k));
+        k
+    };
+    let chosen: Vec<Option<usize>> = hinges
+        .iter()
+        .map(|h| h.frames.iter().find_map(|&a| rotations_of(a)))
+        .collect();
+    chosen.into_iter().map(|k| k.map(|k| all[k].clone())).collect()
 }

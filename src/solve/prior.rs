@@ -1,0 +1,313 @@
+//! Joint-limit priors for the near/far inference: a knee bends backward, an elbow forward.
+//!
+//! A hinge's side is a direction in the rest pose (a plugin's `bend`, or found from the rest
+//! pose of a human-like skeleton: [`hinges`]). To carry it to a frame of the shot, the clicks
+//! must say how the body turned: the nearest ancestor whose bones are rigid with each other (the
+//! pelvis for a knee, the chest for an elbow) has a rotation that its bones' 3D vectors fix
+//! ([`frame_rotation`]); the upper bone's own swing away from its rest direction in that frame
+//! then turns the side with it, without twist about the upper bone (a hip or shoulder twists
+//! little, and its twist is not in the drawing). A reading of the lower bone that folds against
+//! the side costs ([`hinge_cost`]); a nearly straight joint costs nothing either way.
+
+use glam::{DMat3, DVec2, DVec3};
+
+use crate::skeleton::Skeleton;
+
+/// A hinge prior on one lower bone.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hinge {
+    /// The hinge joint (a knee): the upper bone ends here.
+    pub joint: usize,
+    /// The lower bone's end joint (an ankle).
+    pub lower: usize,
+    /// The joints whose rigid bones may give the body's turn ([`rigid_pair`]), nearest first:
+    /// the first that the shot shows rigid is used (motion capture skeletons often hang a
+    /// shoulder or hip on a zero-length joint that turns on its own).
+    pub frames: Vec<usize>,
+    /// The side the lower bone folds toward, rest coordinates, unit.
+    pub side: DVec3,
+    /// The body's forward direction (rest coordinates, unit) when known: a hip or shoulder
+    /// hardly swings the upper bone behind the body.
+    pub front: Option<DVec3>,
+}
+
+/// The two bones leaving `joint` ([`Skeleton::rigid_children`]) that best fix its rotation (their rest offsets the least
+/// parallel), when it has two of non-zero length that are not parallel.
+pub fn rigid_pair(skel: &Skeleton, joint: usize) -> Option<(usize, usize)> {
+    let kids = skel.rigid_children(joint);
+    let mut best: Option<(f64, usize, usize)> = None;
+    for (i, &a) in kids.iter().enumerate() {
+        for &b in &kids[i + 1..] {
+            let (oa, ob) = (skel.joints[a].offset, skel.joints[b].offset);
+            let s = oa.normalize().cross(ob.normalize()).length();
+            if s > 0.1 && best.is_none_or(|t| s > t.0) {
+                best = Some((s, a, b));
+            }
+        }
+    }
+    best.map(|(_, a, b)| (a, b))
+}
+
+/// The joints at or above `joint` with a [`rigid_pair`], nearest first.
+fn frame_joints(skel: &Skeleton, joint: usize) -> Vec<usize> {
+    let mut out = Vec::new();
+    let mut a = Some(joint);
+    while let Some(j) = a {
+        if rigid_pair(skel, j).is_some() {
+            out.push(j);
+        }
+        a = skel.joints[j].parent;
+    }
+    out
+}
+
+/// How far two drawn bones of a rigid pair are from being rigid in one frame, relative to their
+/// rest lengths: the product of their depths must be `o_a . o_b - d_a . d_b` (rest offsets o,
+/// drawn vectors d), and its size is at most the product of their depth magnitudes `za`, `zb`.
+pub fn pair_misfit(skel: &Skeleton, pair: (usize, usize), da: DVec2, db: DVec2, za: f64, zb: f64) -> f64 {
+    let (oa, ob) = (skel.joints[pair.0].offset, skel.joints[pair.1].offset);
+    let want = oa.dot(ob) - da.dot(db);
+    let excess = (want.abs() - za * zb).max(0.0) / (oa.length() * ob.length());
+    if excess.is_finite() {
+        excess
+    } else {
+        0.0
+    }
+}
+
+/// The hinge priors of a skeleton: its declared `bend`s; without any, those of a human-like rest
+/// pose ([`found_hinges`]).
+pub fn hinges(skel: &Skeleton) -> Vec<Hinge> {
+    let declared: Vec<(usize, DVec3)> = (0..skel.len())
+        .filter_map(|j| skel.joints[j].bend.map(|b| (j, b)))
+        .collect();
+    let (sides, front) = if declared.is_empty() {
+        found_hinges(skel)
+    } else {
+        (declared, None)
+    };
+    let mut out = Vec::new();
+    for (j, side) in sides {
+        let (Some(p), true) = (skel.joints[j].parent, side.is_finite()) else {
+            continue;
+        };
+        if skel.bone_length(j) <= 0.0 || side.length() == 0.0 {
+            continue;
+        }
+        let frames = frame_joints(skel, p);
+        if frames.is_empty() {
+            continue;
+        }
+        for c in skel.children(j).filter(|&c| skel.bone_length(c) > 0.0) {
+            out.push(Hinge {
+                joint: j,
+                lower: c,
+                frames: frames.clone(),
+                side: side.normalize(),
+                front,
+            });
+        }
+    }
+    out
+}
+
+/// Knees and elbows of a human-like rest pose (a motion capture skeleton declares none): a leg
+/// is two long bones in line (thigh, shin) then a foot across them, whose direction is forward;
+/// knees fold backward. An arm is two long bones in line, across the forward direction (a T-pose,
+/// an A-pose or hanging), with nothing branching below (a spine has a chest); elbows fold
+/// forward. Nothing when no leg is found or the legs disagree.
+pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
+    let span = skel.rest_span();
+    if !(span > 0.0) {
+        return (Vec::new(), None);
+    }
+    let long = |j: usize| skel.bone_length(j) >= 0.08 * span;
+    let in_line = |a: DVec3, b: DVec3| a.normalize().dot(b.normalize()) > 0.8;
+    let rest = skel.rest_positions();
+    // (knee, shin direction, forward, how far below the root the ankle is along the shin)
+    let mut found: Vec<(usize, DVec3, DVec3, f64)> = Vec::new();
+    for k in 1..skel.len() {
+        if !long(k) {
+            continue;
+        }
+        for c in skel.children(k).filter(|&c| long(c)) {
+            let (u, l) = (skel.joints[k].offset, skel.joints[c].offset);
+            if !in_line(u, l) {
+                continue;
+            }
+            let ln = l.normalize();
+            for t in skel.children(c) {
+                // A foot, not a thumb: a fair part of the shin's length, across it.
+                let ft = skel.joints[t].offset;
+                let across = ft - ft.dot(ln) * ln;
+                if skel.bone_length(t) >= 0.25 * l.length()
+                    && ft.normalize().dot(ln).abs() < 0.7
+                    && across.length() > 0.0
+                {
+                    found.push((k, ln, across.normalize(), (rest[c] - rest[0]).dot(ln)));
+                }
+            }
+        }
+    }
+    // The legs: the most candidates with shins and feet alike (both legs; arms point apart),
+    // then the lowest.
+    let alike = |a: &(usize, DVec3, DVec3, f64), b: &(usize, DVec3, DVec3, f64)| {
+        a.1.dot(b.1) > 0.6 && a.2.dot(b.2) > 0.7
+    };
+    let Some(best) = found.iter().max_by(|a, b| {
+        let score = |x: &(usize, DVec3, DVec3, f64)| {
+            let m = found.iter().filter(|y| alike(x, y));
+            (m.clone().count(), m.map(|y| y.3).sum::<f64>())
+        };
+        let (sa, sb) = (score(a), score(b));
+        sa.0.cmp(&sb.0).then(sa.1.total_cmp(&sb.1))
+    }) else {
+        return (Vec::new(), None);
+    };
+    let legs: Vec<&(usize, DVec3, DVec3, f64)> = found.iter().filter(|y| alike(best, y)).collect();
+    let forward = legs.iter().map(|l| l.2).sum::<DVec3>();
+    if forward.length() == 0.0 {
+        return (Vec::new(), None);
+    }
+    let forward = forward.normalize();
+    let mut out: Vec<(usize, DVec3)> = Vec::new();
+    for &&(k, _, _, _) in &legs {
+        if !out.iter().any(|o| o.0 == k) {
+            out.push((k, -forward));
+        }
+    }
+    // Below an arm's elbow nothing branches into long bones (a torso does).
+    let branches = |j: usize| skel.children(j).filter(|&c| long(c)).count() >= 2;
+    let leaf_chain = |w: usize| !(0..skel.len()).any(|k| skel.is_descendant(k, w) && branches(k));
+    // (elbow, the arm's length across it)
+    let mut arms: Vec<(usize, f64)> = Vec::new();
+    for e in 1..skel.len() {
+        if !long(e) || out.iter().any(|o| o.0 == e) {
+            continue;
+        }
+        let u = skel.joints[e].offset;
+        if u.normalize().dot(forward).abs() >= 0.4 {
+            continue;
+        }
+        let lower = skel
+            .children(e)
+            .filter(|&w| long(w) && in_line(u, skel.joints[w].offset) && leaf_chain(w))
+            .map(|w| skel.bone_length(w))
+            .fold(0.0, f64::max);
+        if lower > 0.0 {
+            arms.push((e, skel.bone_length(e) + lower));
+        }
+    }
+    // One hinge per chain: a knee, else the longest pair of bones (the upper arm and forearm,
+    // not the collar bone and upper arm, nor the forearm and a long hand).
+    let related = |a: usize, b: usize| a != b && (skel.is_descendant(a, b) || skel.is_descendant(b, a));
+    for &(e, len) in &arms {
+        let beaten = out.iter().any(|&(k, _)| related(e, k))
+            || arms.iter().any(|&(o, l)| related(e, o) && l > len);
+        if !beaten {
+            out.push((e, forward));
+        }
+    }
+    (out, Some(forward))
+}
+
+/// An orthonormal frame from two non-parallel vectors.
+fn triad(a: DVec3, b: DVec3) -> Option<DMat3> {
+    let e1 = a.normalize_or_zero();
+    let e2 = a.cross(b).normalize_or_zero();
+    if e1 == DVec3::ZERO || e2 == DVec3::ZERO {
+        return None;
+    }
+    Some(DMat3::from_cols(e1, e2, e1.cross(e2)))
+}
+
+/// The rotation from the rest pose to a frame of joint `frame`'s rigid bones, given the 3D
+/// vectors `a`, `b` of its [`rigid_pair`] in that frame.
+pub fn frame_rotation(skel: &Skeleton, pair: (usize, usize), a: DVec3, b: DVec3) -> Option<DMat3> {
+    let rest = triad(skel.joints[pair.0].offset, skel.joints[pair.1].offset)?;
+    let now = triad(a, b)?;
+    let r = now * rest.transpose();
+    r.is_finite().then_some(r)
+}
+
+/// The rotation taking direction `from` to `to` the shortest way.
+fn swing(from: DVec3, to: DVec3) -> DMat3 {
+    let (a, b) = (from.normalize_or_zero(), to.normalize_or_zero());
+    let axis = a.cross(b);
+    let s = axis.length();
+    if s < 1e-12 {
+        return DMat3::IDENTITY;
+    }
+    DMat3::from_axis_angle(axis / s, s.atan2(a.dot(b)))
+}
+
+/// How far a reading of the lower bone folds against the hinge, in [0, 1] beyond `margin`
+/// (the sine of the fold angle toward the wrong side): `upper` is the upper bone in this frame,
+/// `lower` the reading, `rot` the frame joint's rotation from the rest pose.
+pub fn hinge_cost(
+    skel: &Skeleton,
+    hinge: &Hinge,
+    rot: DMat3,
+    upper: DVec3,
+    lower: DVec3,
+    margin: f64,
+) -> f64 {
+    let rest_upper = rot * skel.joints[hinge.joint].offset;
+    let side = swing(rest_upper, upper) * (rot * hinge.side);
+    let (u, l) = (upper.normalize_or_zero(), lower.normalize_or_zero());
+    let across = l - l.dot(u) * u;
+    let v = (-across.dot(side) - margin).max(0.0);
+    if v.is_finite() {
+        v * v
+    } else {
+        0.0
+    }
+}
+
+/// How far a reading of the upper bone points behind the body, beyond `margin` (a cosine), squared.
+pub fn front_cost(front: DVec3, rot: DMat3, upper: DVec3, margin: f64) -> f64 {
+    let v = (-(upper.normalize_or_zero().dot(rot * front)) - margin).max(0.0);
+    if v.is_finite() {
+        v * v
+    } else {
+        0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::skeleton::registry::load_skeleton;
+
+    #[test]
+    fn the_human_plugin_declares_its_knees_and_elbows() {
+        let skel = load_skeleton("human").unwrap();
+        let h = hinges(&skel);
+        let names: Vec<&str> = h.iter().map(|h| skel.name(h.joint)).collect();
+        for n in ["LeftKnee", "RightKnee", "LeftElbow", "RightElbow"] {
+            assert!(names.contains(&n), "{n} missing from {names:?}");
+        }
+    }
+
+    #[test]
+    fn a_knee_folding_forward_costs_and_backward_does_not() {
+        let skel = load_skeleton("human").unwrap();
+        let h = hinges(&skel);
+        let knee = h
+            .iter()
+            .find(|h| skel.name(h.joint) == "LeftKnee")
+            .unwrap();
+        // Standing as in the rest pose: the thigh down, the shin down and back or down and
+        // forward.
+        let up = DVec3::new(0.0, -0.43, 0.0);
+        let back = DVec3::new(0.0, -0.3, -0.2);
+        let fwd = DVec3::new(0.0, -0.3, 0.2);
+        let rot = DMat3::IDENTITY;
+        assert_eq!(hinge_cost(&skel, knee, rot, up, back, 0.0), 0.0);
+        assert!(hinge_cost(&skel, knee, rot, up, fwd, 0.0) > 0.2);
+        // The body turned half way round: the sides turn with it.
+        let turn = DMat3::from_rotation_y(std::f64::consts::PI);
+        assert!(hinge_cost(&skel, knee, turn, turn * up, turn * back, 0.0) == 0.0);
+        assert!(hinge_cost(&skel, knee, turn, turn * up, back, 0.0) > 0.2);
+    }
+}
