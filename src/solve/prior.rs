@@ -31,7 +31,7 @@ pub struct Hinge {
     pub front: Option<DVec3>,
 }
 
-/// The two bones leaving `joint` ([`Skeleton::rigid_children`]) that best fix its rotation (their rest offsets the least
+/// The two bones leaving `joint` ([`Skeleton::rigid_children`]) least in line (their rest offsets the least
 /// parallel), when it has two of non-zero length that are not parallel.
 pub fn rigid_pair(skel: &Skeleton, joint: usize) -> Option<(usize, usize)> {
     let kids = skel.rigid_children(joint);
@@ -211,23 +211,39 @@ pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
     (out, Some(forward))
 }
 
-/// An orthonormal frame from two non-parallel vectors.
-fn triad(a: DVec3, b: DVec3) -> Option<DMat3> {
-    let e1 = a.normalize_or_zero();
-    let e2 = a.cross(b).normalize_or_zero();
-    if e1 == DVec3::ZERO || e2 == DVec3::ZERO {
+/// The rotation from the rest pose that best fits a joint's rigid bones (`bones`, from
+/// [`Skeleton::rigid_children`]) to their 3D vectors `now` in a frame: the rotation nearest to
+/// `sum v o^T` over the bones' directions and the normals of their pairs (so two bones are
+/// enough), found by the polar decomposition. `None` for fewer than two bones, all in line, or a
+/// fit that is a mirror image.
+pub fn frame_rotation(skel: &Skeleton, bones: &[usize], now: &[DVec3]) -> Option<DMat3> {
+    let mut m = DMat3::ZERO;
+    let outer = |a: DVec3, b: DVec3| DMat3::from_cols(a * b.x, a * b.y, a * b.z);
+    let dirs: Vec<(DVec3, DVec3)> = bones
+        .iter()
+        .zip(now)
+        .map(|(&c, v)| (skel.joints[c].offset.normalize_or_zero(), v.normalize_or_zero()))
+        .collect();
+    for (i, &(o, v)) in dirs.iter().enumerate() {
+        m += outer(v, o);
+        for &(o2, v2) in &dirs[i + 1..] {
+            m += outer(v.cross(v2), o.cross(o2));
+        }
+    }
+    if !(m.determinant() > 1e-9) {
         return None;
     }
-    Some(DMat3::from_cols(e1, e2, e1.cross(e2)))
-}
-
-/// The rotation from the rest pose to a frame of joint `frame`'s rigid bones, given the 3D
-/// vectors `a`, `b` of its [`rigid_pair`] in that frame.
-pub fn frame_rotation(skel: &Skeleton, pair: (usize, usize), a: DVec3, b: DVec3) -> Option<DMat3> {
-    let rest = triad(skel.joints[pair.0].offset, skel.joints[pair.1].offset)?;
-    let now = triad(a, b)?;
-    let r = now * rest.transpose();
-    r.is_finite().then_some(r)
+    // Newton's iteration for the orthogonal polar factor: quadratic once near.
+    let mut r = m;
+    for _ in 0..30 {
+        let next = (r + r.inverse().transpose()) * 0.5;
+        let done = (next - r).abs().to_cols_array().iter().all(|d| *d < 1e-12);
+        r = next;
+        if done {
+            break;
+        }
+    }
+    (r.is_finite() && (r.determinant() - 1.0).abs() < 1e-6).then_some(r)
 }
 
 /// The rotation taking direction `from` to `to` the shortest way.
@@ -259,6 +275,28 @@ pub fn hinge_cost(
     let v = (-across.dot(side) - margin).max(0.0);
     if v.is_finite() {
         v * v
+    } else {
+        0.0
+    }
+}
+
+/// The joints whose frame may carry bone `j`'s rest direction ([`frame_joints`] from its start,
+/// leaving out those it is itself a rigid bone of: there its sibling group decides).
+pub fn rest_frames(skel: &Skeleton, j: usize) -> Vec<usize> {
+    let Some(p) = skel.joints[j].parent else {
+        return Vec::new();
+    };
+    frame_joints(skel, p)
+        .into_iter()
+        .filter(|&a| !skel.rigid_children(a).contains(&j))
+        .collect()
+}
+
+/// The cosine between a reading `b` of bone `j` and its rest direction carried by `rot`.
+pub fn rest_cos(skel: &Skeleton, j: usize, rot: DMat3, b: DVec3) -> f64 {
+    let c = b.normalize_or_zero().dot((rot * skel.joints[j].offset).normalize_or_zero());
+    if c.is_finite() {
+        c
     } else {
         0.0
     }
@@ -309,5 +347,19 @@ mod tests {
         let turn = DMat3::from_rotation_y(std::f64::consts::PI);
         assert!(hinge_cost(&skel, knee, turn, turn * up, turn * back, 0.0) == 0.0);
         assert!(hinge_cost(&skel, knee, turn, turn * up, back, 0.0) > 0.2);
+    }
+
+    #[test]
+    fn the_turn_of_a_rigid_pair_is_recovered() {
+        let skel = load_skeleton("human").unwrap();
+        let hips = skel.index_of("Hips").unwrap();
+        let pair = rigid_pair(&skel, hips).unwrap();
+        let turn = DMat3::from_euler(glam::EulerRot::YXZ, 2.0, -0.4, 0.3);
+        let bones = [pair.0, pair.1];
+        let now: Vec<DVec3> = bones.iter().map(|&c| turn * skel.joints[c].offset).collect();
+        let r = frame_rotation(&skel, &bones, &now).unwrap();
+        assert!((r - turn).abs().to_cols_array().iter().all(|d| *d < 1e-9), "{r:?}");
+        // Bones in line give no turn.
+        assert!(frame_rotation(&skel, &bones[..1], &now[..1]).is_none());
     }
 }

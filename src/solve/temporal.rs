@@ -24,7 +24,10 @@ use glam::{DMat3, DVec2, DVec3};
 
 use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
 use super::infer::{infer_signs_stacked, OrderWeights};
-use super::prior::{frame_rotation, front_cost, hinge_cost, hinges, pair_misfit, rigid_pair, Hinge};
+use super::prior::{
+    frame_rotation, front_cost, hinge_cost, hinges, pair_misfit, rest_cos, rest_frames, rigid_pair,
+    Hinge,
+};
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair, smooth_series};
 use super::Depth;
@@ -318,7 +321,7 @@ pub fn solve_shot_with_tracks(
     let zeros = vec![0.0; nf];
     let hints = sibling_hints(input, tracks);
     let hinges = hinges(skel);
-    let rotations = body_rotations(input, tracks, &hints, &hinges, noise);
+    let body = BodyFrames::new(input, tracks, &hints, noise);
     let run_group = |g: usize| -> Vec<(usize, BoneOut)> {
         let mut done: Vec<(usize, BoneOut)> = Vec::new();
         for (j, &gj) in group.iter().enumerate().skip(1) {
@@ -337,17 +340,21 @@ pub fn solve_shot_with_tracks(
             // A hinge on this bone, with the upper bone as solved and the body's turn.
             let hinge = hinges.iter().find(|h| h.lower == j).and_then(|h| {
                 let (_, upper) = done.iter().find(|(k, _)| *k == h.joint)?;
-                let rot = rotations[hinges.iter().position(|g| std::ptr::eq(g, h))?].as_ref()?;
+                let rot = body.first_of(&h.frames)?;
                 Some(HingeInput {
                     hinge: h,
                     upper: &upper.bone,
                     rot,
                 })
             });
-            let front = hinges.iter().enumerate().find(|(_, h)| h.joint == j).and_then(|(i, h)| {
-                Some((h.front?, rotations[i].as_ref()?.as_slice()))
-            });
-            let o = solve_bone(input, params, tracks, j, p, parent_z, &hints[j], hinge, front);
+            let front = hinges
+                .iter()
+                .find(|h| h.joint == j)
+                .and_then(|h| Some((h.front?, body.first_of(&h.frames)?)));
+            let rest = body.first_of(&rest_frames(skel, j));
+            let o = solve_bone(
+                input, params, tracks, j, p, parent_z, &hints[j], hinge, front, rest,
+            );
             done.push((j, o));
         }
         done
@@ -454,6 +461,15 @@ pub const FRONT_WEIGHT: f64 = 1.0;
 /// a thigh or an arm swings back some 30 degrees.
 pub const FRONT_MARGIN: f64 = 0.3;
 
+/// Weight of the prior that a stiff bone stays near its rest direction in the body's frame
+/// (the squared shortfall of the cosine below [`REST_COS`]), as [`HINGE_WEIGHT`].
+pub const REST_WEIGHT: f64 = 1.0;
+/// The cosine with its rest direction a stiff bone keeps (60 degrees).
+pub const REST_COS: f64 = 0.5;
+/// A bone is stiff in a run of frames when one of its readings keeps [`REST_COS`] in this share
+/// of them.
+pub const REST_SHARE: f64 = 0.98;
+
 /// Solves one bone over the shot: `parent_z` is its parent's depth relative to the root.
 #[allow(clippy::too_many_arguments)]
 fn solve_bone(
@@ -466,6 +482,7 @@ fn solve_bone(
     hint: &[Option<Depth>],
     hinge: Option<HingeInput>,
     front: Option<(DVec3, &[Option<DMat3>])>,
+    rest: Option<&[Option<DMat3>]>,
 ) -> BoneOut {
     let skel = input.skeleton;
     let frames = input.frames;
@@ -538,6 +555,32 @@ fn solve_bone(
                 for (side, d) in [(0, Depth::Near), (1, Depth::Far)] {
                     let b = DVec3::new(plane[k].x, plane[k].y, d.sign() * depth_abs[k]);
                     pr[side] += FRONT_WEIGHT * r * r * front_cost(fw, rot, b, FRONT_MARGIN);
+                }
+            }
+        }
+        if let Some(rots) = rest {
+            // A stiff bone (a collar bone, a spine segment, a thigh in a walk): one of its two
+            // readings stays near its rest direction in the body's frame all through the run.
+            let cos: Vec<Option<[f64; 2]>> = (0..len)
+                .map(|k| {
+                    let rot = rots[s + k]?;
+                    let at = |d: Depth| {
+                        let b = DVec3::new(plane[k].x, plane[k].y, d.sign() * depth_abs[k]);
+                        rest_cos(skel, j, rot, b)
+                    };
+                    Some([at(Depth::Near), at(Depth::Far)])
+                })
+                .collect();
+            let seen = cos.iter().flatten().count();
+            let near_rest = cos.iter().flatten().filter(|c| c[0].max(c[1]) >= REST_COS).count();
+            if seen > 0 && near_rest as f64 >= REST_SHARE * seen as f64 {
+                for (pr, c) in prior.iter_mut().zip(&cos) {
+                    if let Some(c) = c {
+                        for side in 0..2 {
+                            let v = (REST_COS - c[side]).max(0.0);
+                            pr[side] += REST_WEIGHT * r * r * v * v;
+                        }
+                    }
                 }
             }
         }
@@ -762,62 +805,76 @@ const RIGID_MISFIT: f64 = 0.05;
 /// A pair misfit in more than this share of the frames it is drawn in is not taken as rigid.
 const RIGID_SHARE: f64 = 0.2;
 
-/// The rotation from the rest pose, per frame, of the body part that carries each hinge's side
-/// (by index into `hinges`; `None`: no joint of [`Hinge::frames`] is rigid in this shot): from the
-/// 3D vectors of the joint's rigid pair, their depths signed as their sibling group chose
-/// ([`sibling_hints`]; a bone without a hint lies in the picture plane).
-fn body_rotations(
-    input: &ShotInput,
-    tracks: &Tracks,
-    hints: &[Vec<Option<Depth>>],
-    hinges: &[Hinge],
-    noise_px: f64,
-) -> Vec<Option<Vec<Option<DMat3>>>> {
-    let skel = input.skeleton;
-    let nf = input.frames.len();
-    // Per frame joint looked at: its rotations, or None when the shot shows it is not rigid.
-    let mut seen: Vec<(usize, Option<usize>)> = Vec::new();
-    let mut all: Vec<Vec<Option<DMat3>>> = Vec::new();
-    let mut rotations_of = |a: usize| -> Option<usize> {
-        if let Some((_, k)) = seen.iter().find(|(b, _)| *b == a) {
-            return *k;
-        }
-        let pair = rigid_pair(skel, a)?;
-        let drawn = |c: usize, f: usize| -> Option<(DVec2, f64)> {
-            let bp = input.scales_at(f).bone_ppu(skel, c);
-            let (_, q) = bone_drawing(input, tracks, c, a, f, bp)?;
-            Some((q, bone_depth(skel.bone_length(c), q.length()).0))
+/// Per joint with a rigid pair of bones that the shot shows rigid, its rotation from the rest
+/// pose in every frame where the pair is drawn: from the pair's 3D vectors, their depths signed
+/// as their sibling group chose ([`sibling_hints`]; a bone without a hint lies in the picture
+/// plane).
+struct BodyFrames {
+    joints: Vec<usize>,
+    rots: Vec<Vec<Option<DMat3>>>,
+}
+
+impl BodyFrames {
+    fn new(
+        input: &ShotInput,
+        tracks: &Tracks,
+        hints: &[Vec<Option<Depth>>],
+        noise_px: f64,
+    ) -> BodyFrames {
+        let skel = input.skeleton;
+        let nf = input.frames.len();
+        let mut out = BodyFrames {
+            joints: Vec::new(),
+            rots: Vec::new(),
         };
-        let (mut n, mut bad) = (0usize, 0usize);
-        let mut rots = vec![None; nf];
-        for (f, slot) in rots.iter_mut().enumerate() {
-            let (Some((qa, za)), Some((qb, zb))) = (drawn(pair.0, f), drawn(pair.1, f)) else {
+        for a in 0..skel.len() {
+            let Some(pair) = rigid_pair(skel, a) else {
                 continue;
             };
-            n += 1;
-            // The noise left in the smoothed drawings, relative as the misfit is (3 sigmas).
-            let bp = input.scales_at(f).bone_ppu(skel, pair.0);
-            let left = |c: usize| noise_px * (2.0 * variance_ratio(tracks.lam[c])).sqrt() / bp;
-            let (ra, rb) = (skel.bone_length(pair.0), skel.bone_length(pair.1));
-            let tol = RIGID_MISFIT + 3.0 * (left(pair.0) * rb + left(pair.1) * ra) / (ra * rb);
-            if pair_misfit(skel, pair, qa, qb, za, zb) > tol {
-                bad += 1;
-            }
-            let signed = |c: usize, q: DVec2, z: f64| {
-                DVec3::new(q.x, q.y, hints[c][f].map_or(0.0, |d| d.sign() * z))
+            let drawn = |c: usize, f: usize| -> Option<(DVec2, f64)> {
+                let bp = input.scales_at(f).bone_ppu(skel, c);
+                let (_, q) = bone_drawing(input, tracks, c, a, f, bp)?;
+                Some((q, bone_depth(skel.bone_length(c), q.length()).0))
             };
-            *slot = frame_rotation(skel, pair, signed(pair.0, qa, za), signed(pair.1, qb, zb));
+            // The pair alone: more bones fit worse (measured), one wrong sign among them is enough.
+            let members = [pair.0, pair.1];
+            let (mut n, mut bad) = (0usize, 0usize);
+            let mut rots = vec![None; nf];
+            for (f, slot) in rots.iter_mut().enumerate() {
+                let (Some((qa, za)), Some((qb, zb))) = (drawn(pair.0, f), drawn(pair.1, f)) else {
+                    continue;
+                };
+                n += 1;
+                // The noise left in the smoothed drawings, relative as the misfit is (3 sigmas).
+                let bp = input.scales_at(f).bone_ppu(skel, pair.0);
+                let left = |c: usize| noise_px * (2.0 * variance_ratio(tracks.lam[c])).sqrt() / bp;
+                let (ra, rb) = (skel.bone_length(pair.0), skel.bone_length(pair.1));
+                let tol = RIGID_MISFIT + 3.0 * (left(pair.0) * rb + left(pair.1) * ra) / (ra * rb);
+                if pair_misfit(skel, pair, qa, qb, za, zb) > tol {
+                    bad += 1;
+                }
+                let now: Option<Vec<DVec3>> = members
+                    .iter()
+                    .map(|&c| {
+                        let (q, z) = drawn(c, f)?;
+                        Some(DVec3::new(q.x, q.y, hints[c][f].map_or(0.0, |d| d.sign() * z)))
+                    })
+                    .collect();
+                *slot = now.and_then(|now| frame_rotation(skel, &members, &now));
+            }
+            if n > 0 && (bad as f64) <= RIGID_SHARE * n as f64 {
+                out.joints.push(a);
+                out.rots.push(rots);
+            }
         }
-        let k = (n > 0 && (bad as f64) <= RIGID_SHARE * n as f64).then(|| {
-            all.push(rots);
-            all.len() - 1
-        });
-        seen.push((a, k));
-        k
-    };
-    let chosen: Vec<Option<usize>> = hinges
-        .iter()
-        .map(|h| h.frames.iter().find_map(|&a| rotations_of(a)))
-        .collect();
-    chosen.into_iter().map(|k| k.map(|k| all[k].clone())).collect()
+        out
+    }
+
+    /// The rotations of the first of `candidates` that is rigid in this shot.
+    fn first_of(&self, candidates: &[usize]) -> Option<&[Option<DMat3>]> {
+        candidates.iter().find_map(|a| {
+            let k = self.joints.iter().position(|b| b == a)?;
+            Some(self.rots[k].as_slice())
+        })
+    }
 }
