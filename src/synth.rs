@@ -1,7 +1,7 @@
 //! Synthetic clicks from a known 3D motion: an orthographic view of 3D joints, with optional
 //! Gaussian click noise. Tests, the accuracy benchmark and the demo use it; no I/O.
 
-use glam::{DVec2, DVec3};
+use glam::{DMat3, DVec2, DVec3};
 
 use crate::skeleton::Skeleton;
 use crate::solve::{Depth, FrameObs, OrbitCamera};
@@ -14,6 +14,44 @@ pub struct View {
     pub pixels_per_unit: f64,
     /// Pixel where the view-frame origin lands.
     pub center: DVec2,
+}
+
+/// The turn that stands a motion upright, its vertical axis on +y as the orbit camera expects
+/// (motion capture comes y-up or z-up): the world axis along which the figure is tallest over the
+/// frames (joint 0 the root), pointing to where most joints are above the root (a body has more
+/// joints above its hips than below).
+pub fn upright(frames: &[Vec<DVec3>]) -> DMat3 {
+    let mut extent = [0.0f64; 3];
+    let mut above = [0i64; 3];
+    for f in frames {
+        let Some(&root) = f.first() else { continue };
+        for (a, e) in extent.iter_mut().enumerate() {
+            let (lo, hi) = f
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+                    (lo.min(p[a]), hi.max(p[a]))
+                });
+            if hi - lo > 0.0 && (hi - lo).is_finite() {
+                *e += hi - lo;
+            }
+            above[a] += f
+                .iter()
+                .map(|p| (p[a] - root[a]).signum() as i64)
+                .sum::<i64>();
+        }
+    }
+    let a = (0..3)
+        .max_by(|&i, &j| extent[i].total_cmp(&extent[j]))
+        .unwrap_or(1);
+    let down = above[a] < 0;
+    match (a, down) {
+        (0, false) => DMat3::from_cols(DVec3::Y, -DVec3::X, DVec3::Z),
+        (0, true) => DMat3::from_cols(-DVec3::Y, DVec3::X, DVec3::Z),
+        (2, false) => DMat3::from_cols(DVec3::X, -DVec3::Z, DVec3::Y),
+        (2, true) => DMat3::from_cols(DVec3::X, DVec3::Z, -DVec3::Y),
+        (_, true) => DMat3::from_cols(DVec3::X, -DVec3::Y, -DVec3::Z),
+        _ => DMat3::IDENTITY,
+    }
 }
 
 /// The view frame of a point, in the camera's coordinates (x right, y up, z toward the viewer).
@@ -80,5 +118,34 @@ impl Rng {
         let u1 = self.uniform().max(1e-300);
         let u2 = self.uniform();
         (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_z_up_figure_is_stood_on_y() {
+        // A stick figure, z up: feet at z 0, hips at 1, four joints above.
+        let f: Vec<DVec3> = [
+            [0.0, 0.0, 1.0],
+            [0.1, 0.0, 0.0],
+            [-0.1, 0.0, 0.0],
+            [0.0, 0.0, 1.3],
+            [0.0, 0.0, 1.6],
+            [0.2, 0.0, 1.5],
+            [-0.2, 0.0, 1.5],
+        ]
+        .iter()
+        .map(|p| DVec3::from_array(*p))
+        .collect();
+        let r = upright(&[f.clone()]);
+        assert!((r * DVec3::Z - DVec3::Y).length() < 1e-12);
+        assert!((r.determinant() - 1.0).abs() < 1e-12);
+        let y_up: Vec<DVec3> = f.iter().map(|&p| r * p).collect();
+        assert_eq!(upright(&[y_up]), DMat3::IDENTITY);
+        let upside_down: Vec<DVec3> = f.iter().map(|p| DVec3::new(p.x, p.y, -p.z)).collect();
+        assert!((upright(&[upside_down]) * -DVec3::Z - DVec3::Y).length() < 1e-12);
     }
 }

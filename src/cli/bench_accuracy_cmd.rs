@@ -15,7 +15,7 @@ use crate::error::{InputError, Result};
 use crate::formats::read_text;
 use crate::skeleton::bvh::{self, BvhData, Channel};
 use crate::solve::{solve_observations, Depth, FrameObs, OrbitCamera, SolveOptions};
-use crate::synth::{observe, to_view, Rng, View};
+use crate::synth::{observe, to_view, upright, Rng, View};
 
 #[derive(Debug, Args)]
 pub struct BenchAccuracyArgs {
@@ -245,7 +245,10 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
         let src = read_text(path)?;
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("bvh");
         let data = bvh::parse(&src, stem).map_err(|e| e.in_file(path))?;
-        let worlds = resample(&data, a.fps);
+        // Stood upright: the views turn the figure about its vertical axis.
+        let mut worlds = resample(&data, a.fps);
+        let up = upright(&worlds);
+        worlds.iter_mut().flatten().for_each(|p| *p = up * *p);
         motions.push((stem.to_string(), data, worlds));
     }
     let parse_bits = |s: &str| -> Result<BitsGiven> {

@@ -4,14 +4,14 @@
 use std::path::PathBuf;
 
 use clap::{Args, ValueEnum};
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 
 use crate::error::{InputError, Result};
 use crate::formats::keypoints::KeypointsFile;
 use crate::formats::read_text;
 use crate::skeleton::bvh;
 use crate::solve::OrbitCamera;
-use crate::synth::{observe, Rng, View};
+use crate::synth::{observe, upright, Rng, View};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Bits {
@@ -82,9 +82,16 @@ pub fn run(a: &SynthArgs) -> Result<()> {
         center: DVec2::new(960.0, 540.0),
     };
     let mut rng = Rng::new(a.seed);
+    let worlds: Vec<Vec<DVec3>> = (0..data.frame_count())
+        .step_by(a.every)
+        .map(|f| data.world_positions(f))
+        .collect();
+    // Stood upright (z-up motion capture too): the yaw turns the figure about its vertical axis.
+    let up = upright(&worlds);
     let mut frames = Vec::new();
-    for (k, f) in (0..data.frame_count()).step_by(a.every).enumerate() {
-        let mut o = observe(skel, &data.world_positions(f), &view, a.noise, &mut rng);
+    for (k, w) in worlds.iter().enumerate() {
+        let w: Vec<DVec3> = w.iter().map(|&p| up * p).collect();
+        let mut o = observe(skel, &w, &view, a.noise, &mut rng);
         if a.bits == Bits::None || (a.bits == Bits::First && k > 0) {
             o.depth.iter_mut().for_each(|d| *d = None);
         }

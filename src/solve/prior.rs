@@ -64,7 +64,14 @@ fn frame_joints(skel: &Skeleton, joint: usize) -> Vec<usize> {
 /// How far two drawn bones of a rigid pair are from being rigid in one frame, relative to their
 /// rest lengths: the product of their depths must be `o_a . o_b - d_a . d_b` (rest offsets o,
 /// drawn vectors d), and its size is at most the product of their depth magnitudes `za`, `zb`.
-pub fn pair_misfit(skel: &Skeleton, pair: (usize, usize), da: DVec2, db: DVec2, za: f64, zb: f64) -> f64 {
+pub fn pair_misfit(
+    skel: &Skeleton,
+    pair: (usize, usize),
+    da: DVec2,
+    db: DVec2,
+    za: f64,
+    zb: f64,
+) -> f64 {
     let (oa, ob) = (skel.joints[pair.0].offset, skel.joints[pair.1].offset);
     let want = oa.dot(ob) - da.dot(db);
     let excess = (want.abs() - za * zb).max(0.0) / (oa.length() * ob.length());
@@ -200,7 +207,8 @@ pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
     }
     // One hinge per chain: a knee, else the longest pair of bones (the upper arm and forearm,
     // not the collar bone and upper arm, nor the forearm and a long hand).
-    let related = |a: usize, b: usize| a != b && (skel.is_descendant(a, b) || skel.is_descendant(b, a));
+    let related =
+        |a: usize, b: usize| a != b && (skel.is_descendant(a, b) || skel.is_descendant(b, a));
     for &(e, len) in &arms {
         let beaten = out.iter().any(|&(k, _)| related(e, k))
             || arms.iter().any(|&(o, l)| related(e, o) && l > len);
@@ -222,7 +230,12 @@ pub fn frame_rotation(skel: &Skeleton, bones: &[usize], now: &[DVec3]) -> Option
     let dirs: Vec<(DVec3, DVec3)> = bones
         .iter()
         .zip(now)
-        .map(|(&c, v)| (skel.joints[c].offset.normalize_or_zero(), v.normalize_or_zero()))
+        .map(|(&c, v)| {
+            (
+                skel.joints[c].offset.normalize_or_zero(),
+                v.normalize_or_zero(),
+            )
+        })
         .collect();
     for (i, &(o, v)) in dirs.iter().enumerate() {
         m += outer(v, o);
@@ -292,14 +305,19 @@ pub fn rest_frames(skel: &Skeleton, j: usize) -> Vec<usize> {
         .collect()
 }
 
-/// The cosine between a reading `b` of bone `j` and its rest direction carried by `rot`.
-pub fn rest_cos(skel: &Skeleton, j: usize, rot: DMat3, b: DVec3) -> f64 {
-    let c = b.normalize_or_zero().dot((rot * skel.joints[j].offset).normalize_or_zero());
-    if c.is_finite() {
-        c
-    } else {
-        0.0
-    }
+/// Bone `j`'s rest direction carried to a frame by the body's turn `rot` (unit).
+pub fn rest_dir(skel: &Skeleton, j: usize, rot: DMat3) -> DVec3 {
+    (rot * skel.joints[j].offset).normalize_or_zero()
+}
+
+/// Bone `j`'s rest direction carried to a frame by its parent bone: the body's turn `rot`, then
+/// the parent bone's swing from its rest direction to `parent` (unit).
+pub fn rel_rest_dir(skel: &Skeleton, j: usize, rot: DMat3, parent: DVec3) -> DVec3 {
+    let Some(p) = skel.joints[j].parent else {
+        return DVec3::ZERO;
+    };
+    let d = swing(rot * skel.joints[p].offset, parent) * (rot * skel.joints[j].offset);
+    d.normalize_or_zero()
 }
 
 /// How far a reading of the upper bone points behind the body, beyond `margin` (a cosine), squared.
@@ -331,10 +349,7 @@ mod tests {
     fn a_knee_folding_forward_costs_and_backward_does_not() {
         let skel = load_skeleton("human").unwrap();
         let h = hinges(&skel);
-        let knee = h
-            .iter()
-            .find(|h| skel.name(h.joint) == "LeftKnee")
-            .unwrap();
+        let knee = h.iter().find(|h| skel.name(h.joint) == "LeftKnee").unwrap();
         // Standing as in the rest pose: the thigh down, the shin down and back or down and
         // forward.
         let up = DVec3::new(0.0, -0.43, 0.0);
@@ -356,9 +371,15 @@ mod tests {
         let pair = rigid_pair(&skel, hips).unwrap();
         let turn = DMat3::from_euler(glam::EulerRot::YXZ, 2.0, -0.4, 0.3);
         let bones = [pair.0, pair.1];
-        let now: Vec<DVec3> = bones.iter().map(|&c| turn * skel.joints[c].offset).collect();
+        let now: Vec<DVec3> = bones
+            .iter()
+            .map(|&c| turn * skel.joints[c].offset)
+            .collect();
         let r = frame_rotation(&skel, &bones, &now).unwrap();
-        assert!((r - turn).abs().to_cols_array().iter().all(|d| *d < 1e-9), "{r:?}");
+        assert!(
+            (r - turn).abs().to_cols_array().iter().all(|d| *d < 1e-9),
+            "{r:?}"
+        );
         // Bones in line give no turn.
         assert!(frame_rotation(&skel, &bones[..1], &now[..1]).is_none());
     }

@@ -25,8 +25,8 @@ use glam::{DMat3, DVec2, DVec3};
 use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
 use super::infer::{infer_signs_stacked, OrderWeights};
 use super::prior::{
-    frame_rotation, front_cost, hinge_cost, hinges, pair_misfit, rest_cos, rest_frames, rigid_pair,
-    Hinge,
+    frame_rotation, front_cost, hinge_cost, hinges, pair_misfit, rel_rest_dir, rest_dir,
+    rest_frames, rigid_pair, Hinge,
 };
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair, smooth_series};
@@ -352,8 +352,11 @@ pub fn solve_shot_with_tracks(
                 .find(|h| h.joint == j)
                 .and_then(|h| Some((h.front?, body.first_of(&h.frames)?)));
             let rest = body.first_of(&rest_frames(skel, j));
+            let rel = done.iter().find(|(k, _)| *k == p).and_then(|(_, o)| {
+                Some((o.bone.as_slice(), body.first_of(&rest_frames(skel, p))?))
+            });
             let o = solve_bone(
-                input, params, tracks, j, p, parent_z, &hints[j], hinge, front, rest,
+                input, params, tracks, j, p, parent_z, &hints[j], hinge, front, rest, rel,
             );
             done.push((j, o));
         }
@@ -431,6 +434,28 @@ pub fn solve_shot_with_tracks(
     finish(input, poses, bits, proposed)
 }
 
+/// Adds the cost of readings away from a stiff bone's rest direction (`cos[k]`: the cosine of
+/// the near and far readings with it, per frame of the run), when the run shows the bone stiff.
+fn stiff_prior(prior: &mut [[f64; 2]], cos: &[Option<[f64; 2]>], r: f64) {
+    let seen = cos.iter().flatten().count();
+    let near_rest = cos
+        .iter()
+        .flatten()
+        .filter(|c| c[0].max(c[1]) >= REST_COS)
+        .count();
+    if seen == 0 || (near_rest as f64) < REST_SHARE * seen as f64 {
+        return;
+    }
+    for (pr, c) in prior.iter_mut().zip(cos) {
+        if let Some(c) = c {
+            for side in 0..2 {
+                let v = (REST_COS - c[side]).max(0.0);
+                pr[side] += REST_WEIGHT * r * r * v * v;
+            }
+        }
+    }
+}
+
 /// What one bone's solve gives, per frame.
 struct BoneOut {
     bone: Vec<Option<DVec3>>,
@@ -483,6 +508,7 @@ fn solve_bone(
     hinge: Option<HingeInput>,
     front: Option<(DVec3, &[Option<DMat3>])>,
     rest: Option<&[Option<DMat3>]>,
+    rel: Option<(&[Option<DVec3>], &[Option<DMat3>])>,
 ) -> BoneOut {
     let skel = input.skeleton;
     let frames = input.frames;
@@ -558,31 +584,29 @@ fn solve_bone(
                 }
             }
         }
+        // A stiff bone (a collar bone, a spine segment, a hand, a thigh in a walk): one of its
+        // two readings stays near its rest direction, carried by the body's frame alone or by
+        // the parent bone too, all through the run.
+        let reading = |k: usize, d: Depth| {
+            DVec3::new(plane[k].x, plane[k].y, d.sign() * depth_abs[k]).normalize_or_zero()
+        };
+        let both = |k: usize, dir: DVec3| {
+            [
+                reading(k, Depth::Near).dot(dir),
+                reading(k, Depth::Far).dot(dir),
+            ]
+        };
         if let Some(rots) = rest {
-            // A stiff bone (a collar bone, a spine segment, a thigh in a walk): one of its two
-            // readings stays near its rest direction in the body's frame all through the run.
             let cos: Vec<Option<[f64; 2]>> = (0..len)
-                .map(|k| {
-                    let rot = rots[s + k]?;
-                    let at = |d: Depth| {
-                        let b = DVec3::new(plane[k].x, plane[k].y, d.sign() * depth_abs[k]);
-                        rest_cos(skel, j, rot, b)
-                    };
-                    Some([at(Depth::Near), at(Depth::Far)])
-                })
+                .map(|k| Some(both(k, rest_dir(skel, j, rots[s + k]?))))
                 .collect();
-            let seen = cos.iter().flatten().count();
-            let near_rest = cos.iter().flatten().filter(|c| c[0].max(c[1]) >= REST_COS).count();
-            if seen > 0 && near_rest as f64 >= REST_SHARE * seen as f64 {
-                for (pr, c) in prior.iter_mut().zip(&cos) {
-                    if let Some(c) = c {
-                        for side in 0..2 {
-                            let v = (REST_COS - c[side]).max(0.0);
-                            pr[side] += REST_WEIGHT * r * r * v * v;
-                        }
-                    }
-                }
-            }
+            stiff_prior(&mut prior, &cos, r);
+        }
+        if let Some((pb, rots)) = rel {
+            let cos: Vec<Option<[f64; 2]>> = (0..len)
+                .map(|k| Some(both(k, rel_rest_dir(skel, j, rots[s + k]?, pb[s + k]?))))
+                .collect();
+            stiff_prior(&mut prior, &cos, r);
         }
         let base: Vec<f64> = (s..e).map(|f| parent_z[f]).collect();
         // The user's bits, else what the bone's sibling group says.
@@ -857,7 +881,11 @@ impl BodyFrames {
                     .iter()
                     .map(|&c| {
                         let (q, z) = drawn(c, f)?;
-                        Some(DVec3::new(q.x, q.y, hints[c][f].map_or(0.0, |d| d.sign() * z)))
+                        Some(DVec3::new(
+                            q.x,
+                            q.y,
+                            hints[c][f].map_or(0.0, |d| d.sign() * z),
+                        ))
                     })
                     .collect();
                 *slot = now.and_then(|now| frame_rotation(skel, &members, &now));
