@@ -434,22 +434,31 @@ pub fn solve_shot_with_tracks(
     finish(input, poses, bits, proposed)
 }
 
+/// Below the cosine a stiff bone keeps in a run, how much more is free.
+const STIFF_SLACK: f64 = 0.05;
+
 /// Adds the cost of readings away from a stiff bone's rest direction (`cos[k]`: the cosine of
-/// the near and far readings with it, per frame of the run), when the run shows the bone stiff.
+/// the near and far readings with it, per frame of the run), when the run shows the bone stiff:
+/// one of its readings keeps at least [`REST_COS`] in [`REST_SHARE`] of the frames.
 fn stiff_prior(prior: &mut [[f64; 2]], cos: &[Option<[f64; 2]>], r: f64) {
-    let seen = cos.iter().flatten().count();
-    let near_rest = cos
-        .iter()
-        .flatten()
-        .filter(|c| c[0].max(c[1]) >= REST_COS)
-        .count();
-    if seen == 0 || (near_rest as f64) < REST_SHARE * seen as f64 {
+    let mut best: Vec<f64> = cos.iter().flatten().map(|c| c[0].max(c[1])).collect();
+    if best.is_empty() {
         return;
     }
+    let k = ((1.0 - REST_SHARE) * (best.len() - 1) as f64) as usize;
+    let (_, low, _) = best.select_nth_unstable_by(k, f64::total_cmp);
+    let low = *low;
+    if low < REST_COS {
+        return;
+    }
+    // How stiff: the cosine the bone keeps in this run (a spine segment's is near 1, a hand's
+    // lower); a reading is measured against what is left of it.
+    let thr = REST_COS.max(low - STIFF_SLACK);
+    let scale = 1.0 / (1.0 - thr).max(1e-3);
     for (pr, c) in prior.iter_mut().zip(cos) {
         if let Some(c) = c {
             for side in 0..2 {
-                let v = (REST_COS - c[side]).max(0.0);
+                let v = (thr - c[side]).max(0.0) * scale;
                 pr[side] += REST_WEIGHT * r * r * v * v;
             }
         }
