@@ -140,7 +140,7 @@ mod tests {
         .iter()
         .map(|p| DVec3::from_array(*p))
         .collect();
-        let r = upright(&[f.clone()]);
+        let r = upright(std::slice::from_ref(&f));
         assert!((r * DVec3::Z - DVec3::Y).length() < 1e-12);
         assert!((r.determinant() - 1.0).abs() < 1e-12);
         let y_up: Vec<DVec3> = f.iter().map(|&p| r * p).collect();

@@ -7,7 +7,7 @@
 //! ([`frame_rotation`]); the upper bone's own swing away from its rest direction in that frame
 //! then turns the side with it, without twist about the upper bone (a hip or shoulder twists
 //! little, and its twist is not in the drawing). A reading of the lower bone that folds against
-//! the side costs ([`hinge_cost`]); a nearly straight joint costs nothing either way.
+//! the side costs ([`hinge_costs`]); a nearly straight joint costs nothing either way.
 
 use glam::{DMat3, DVec2, DVec3};
 
@@ -125,7 +125,7 @@ pub fn hinges(skel: &Skeleton) -> Vec<Hinge> {
 /// forward. Nothing when no leg is found or the legs disagree.
 pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
     let span = skel.rest_span();
-    if !(span > 0.0) {
+    if span.is_nan() || span <= 0.0 {
         return (Vec::new(), None);
     }
     let long = |j: usize| skel.bone_length(j) >= 0.08 * span;
@@ -219,78 +219,61 @@ pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
     (out, Some(forward))
 }
 
-/// The rotation from the rest pose that best fits a joint's rigid bones (`bones`, from
-/// [`Skeleton::rigid_children`]) to their 3D vectors `now` in a frame: the rotation nearest to
-/// `sum v o^T` over the bones' directions and the normals of their pairs (so two bones are
-/// enough), found by the polar decomposition. `None` for fewer than two bones, all in line, or a
-/// fit that is a mirror image.
-pub fn frame_rotation(skel: &Skeleton, bones: &[usize], now: &[DVec3]) -> Option<DMat3> {
-    let mut m = DMat3::ZERO;
-    let outer = |a: DVec3, b: DVec3| DMat3::from_cols(a * b.x, a * b.y, a * b.z);
-    let dirs: Vec<(DVec3, DVec3)> = bones
-        .iter()
-        .zip(now)
-        .map(|(&c, v)| {
-            (
-                skel.joints[c].offset.normalize_or_zero(),
-                v.normalize_or_zero(),
-            )
-        })
-        .collect();
-    for (i, &(o, v)) in dirs.iter().enumerate() {
-        m += outer(v, o);
-        for &(o2, v2) in &dirs[i + 1..] {
-            m += outer(v.cross(v2), o.cross(o2));
+/// The rotation from the rest pose of a joint's [`rigid_pair`] of bones to their 3D vectors
+/// `a`, `b` in a frame, fitted to both alike: the frame of their directions' sum and difference
+/// (at right angles for unit vectors) taken to the same frame of their rest directions. `None`
+/// when they are in line or one is zero.
+pub fn frame_rotation(skel: &Skeleton, pair: (usize, usize), a: DVec3, b: DVec3) -> Option<DMat3> {
+    let frame = |p: DVec3, q: DVec3| -> Option<DMat3> {
+        let (p, q) = (p.normalize_or_zero(), q.normalize_or_zero());
+        let e1 = (p + q).normalize_or_zero();
+        let e2 = (p - q).normalize_or_zero();
+        if e1 == DVec3::ZERO || e2 == DVec3::ZERO {
+            return None;
         }
-    }
-    if !(m.determinant() > 1e-9) {
-        return None;
-    }
-    // Newton's iteration for the orthogonal polar factor: quadratic once near.
-    let mut r = m;
-    for _ in 0..30 {
-        let next = (r + r.inverse().transpose()) * 0.5;
-        let done = (next - r).abs().to_cols_array().iter().all(|d| *d < 1e-12);
-        r = next;
-        if done {
-            break;
-        }
-    }
-    (r.is_finite() && (r.determinant() - 1.0).abs() < 1e-6).then_some(r)
+        Some(DMat3::from_cols(e1, e2, e1.cross(e2)))
+    };
+    let rest = frame(skel.joints[pair.0].offset, skel.joints[pair.1].offset)?;
+    let r = frame(a, b)? * rest.transpose();
+    r.is_finite().then_some(r)
 }
 
-/// The rotation taking direction `from` to `to` the shortest way.
-fn swing(from: DVec3, to: DVec3) -> DMat3 {
+/// `v` turned by the rotation that takes direction `from` to `to` the shortest way (Rodrigues'
+/// formula without angles; unchanged when the two are opposite or either is zero).
+fn swing(from: DVec3, to: DVec3, v: DVec3) -> DVec3 {
     let (a, b) = (from.normalize_or_zero(), to.normalize_or_zero());
-    let axis = a.cross(b);
-    let s = axis.length();
-    if s < 1e-12 {
-        return DMat3::IDENTITY;
+    let k = a.cross(b);
+    let c = a.dot(b);
+    if c <= -1.0 + 1e-12 || a == DVec3::ZERO || b == DVec3::ZERO {
+        return v;
     }
-    DMat3::from_axis_angle(axis / s, s.atan2(a.dot(b)))
+    let kv = k.cross(v);
+    v + kv + k.cross(kv) / (1.0 + c)
 }
 
-/// How far a reading of the lower bone folds against the hinge, in [0, 1] beyond `margin`
-/// (the sine of the fold angle toward the wrong side): `upper` is the upper bone in this frame,
-/// `lower` the reading, `rot` the frame joint's rotation from the rest pose.
-pub fn hinge_cost(
+/// How far each of two readings of the lower bone folds against the hinge, squared, in [0, 1]
+/// beyond `margin` (the sine of the fold angle toward the wrong side): `upper` is the upper bone
+/// in this frame, `rot` the frame joint's rotation from the rest pose.
+pub fn hinge_costs(
     skel: &Skeleton,
     hinge: &Hinge,
     rot: DMat3,
     upper: DVec3,
-    lower: DVec3,
+    readings: [DVec3; 2],
     margin: f64,
-) -> f64 {
+) -> [f64; 2] {
     let rest_upper = rot * skel.joints[hinge.joint].offset;
-    let side = swing(rest_upper, upper) * (rot * hinge.side);
-    let (u, l) = (upper.normalize_or_zero(), lower.normalize_or_zero());
-    let across = l - l.dot(u) * u;
-    let v = (-across.dot(side) - margin).max(0.0);
-    if v.is_finite() {
-        v * v
-    } else {
-        0.0
-    }
+    let side = swing(rest_upper, upper, rot * hinge.side);
+    let u = upper.normalize_or_zero();
+    readings.map(|lower| {
+        let l = lower.normalize_or_zero();
+        let v = (-(l - l.dot(u) * u).dot(side) - margin).max(0.0);
+        if v.is_finite() {
+            v * v
+        } else {
+            0.0
+        }
+    })
 }
 
 /// The joints whose frame may carry bone `j`'s rest direction ([`frame_joints`] from its start,
@@ -316,7 +299,11 @@ pub fn rel_rest_dir(skel: &Skeleton, j: usize, rot: DMat3, parent: DVec3) -> DVe
     let Some(p) = skel.joints[j].parent else {
         return DVec3::ZERO;
     };
-    let d = swing(rot * skel.joints[p].offset, parent) * (rot * skel.joints[j].offset);
+    let d = swing(
+        rot * skel.joints[p].offset,
+        parent,
+        rot * skel.joints[j].offset,
+    );
     d.normalize_or_zero()
 }
 
@@ -356,12 +343,12 @@ mod tests {
         let back = DVec3::new(0.0, -0.3, -0.2);
         let fwd = DVec3::new(0.0, -0.3, 0.2);
         let rot = DMat3::IDENTITY;
-        assert_eq!(hinge_cost(&skel, knee, rot, up, back, 0.0), 0.0);
-        assert!(hinge_cost(&skel, knee, rot, up, fwd, 0.0) > 0.2);
+        let c = hinge_costs(&skel, knee, rot, up, [back, fwd], 0.0);
+        assert!(c[0] == 0.0 && c[1] > 0.2, "{c:?}");
         // The body turned half way round: the sides turn with it.
         let turn = DMat3::from_rotation_y(std::f64::consts::PI);
-        assert!(hinge_cost(&skel, knee, turn, turn * up, turn * back, 0.0) == 0.0);
-        assert!(hinge_cost(&skel, knee, turn, turn * up, back, 0.0) > 0.2);
+        let c = hinge_costs(&skel, knee, turn, turn * up, [turn * back, back], 0.0);
+        assert!(c[0] == 0.0 && c[1] > 0.2, "{c:?}");
     }
 
     #[test]
@@ -370,17 +357,16 @@ mod tests {
         let hips = skel.index_of("Hips").unwrap();
         let pair = rigid_pair(&skel, hips).unwrap();
         let turn = DMat3::from_euler(glam::EulerRot::YXZ, 2.0, -0.4, 0.3);
-        let bones = [pair.0, pair.1];
-        let now: Vec<DVec3> = bones
-            .iter()
-            .map(|&c| turn * skel.joints[c].offset)
-            .collect();
-        let r = frame_rotation(&skel, &bones, &now).unwrap();
+        let (a, b) = (
+            turn * skel.joints[pair.0].offset,
+            turn * skel.joints[pair.1].offset,
+        );
+        let r = frame_rotation(&skel, pair, a, b).unwrap();
         assert!(
             (r - turn).abs().to_cols_array().iter().all(|d| *d < 1e-9),
             "{r:?}"
         );
         // Bones in line give no turn.
-        assert!(frame_rotation(&skel, &bones[..1], &now[..1]).is_none());
+        assert!(frame_rotation(&skel, pair, a, a).is_none());
     }
 }

@@ -25,7 +25,7 @@ use glam::{DMat3, DVec2, DVec3};
 use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
 use super::infer::{infer_signs_stacked, OrderWeights};
 use super::prior::{
-    frame_rotation, front_cost, hinge_cost, hinges, pair_misfit, rel_rest_dir, rest_dir,
+    frame_rotation, front_cost, hinge_costs, hinges, pair_misfit, rel_rest_dir, rest_dir,
     rest_frames, rigid_pair, Hinge,
 };
 use super::shot::{finish, ShotInput, ShotSolution};
@@ -337,27 +337,24 @@ pub fn solve_shot_with_tracks(
                     None => &zeros,
                 }
             };
-            // A hinge on this bone, with the upper bone as solved and the body's turn.
-            let hinge = hinges.iter().find(|h| h.lower == j).and_then(|h| {
-                let (_, upper) = done.iter().find(|(k, _)| *k == h.joint)?;
-                let rot = body.first_of(&h.frames)?;
-                Some(HingeInput {
-                    hinge: h,
-                    upper: &upper.bone,
-                    rot,
-                })
-            });
-            let front = hinges
-                .iter()
-                .find(|h| h.joint == j)
-                .and_then(|h| Some((h.front?, body.first_of(&h.frames)?)));
-            let rest = body.first_of(&rest_frames(skel, j));
-            let rel = done.iter().find(|(k, _)| *k == p).and_then(|(_, o)| {
-                Some((o.bone.as_slice(), body.first_of(&rest_frames(skel, p))?))
-            });
-            let o = solve_bone(
-                input, params, tracks, j, p, parent_z, &hints[j], hinge, front, rest, rel,
-            );
+            let solved = |k: usize| done.iter().find(|(b, _)| *b == k).map(|(_, o)| &o.bone[..]);
+            let priors = BonePriors {
+                // A hinge on this bone, with the upper bone as solved and the body's turn.
+                hinge: hinges.iter().find(|h| h.lower == j).and_then(|h| {
+                    Some(HingeInput {
+                        hinge: h,
+                        upper: solved(h.joint)?,
+                        rot: body.first_of(&h.frames)?,
+                    })
+                }),
+                front: hinges
+                    .iter()
+                    .find(|h| h.joint == j)
+                    .and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
+                rest: body.first_of(&rest_frames(skel, j)),
+                rel: solved(p).zip(body.first_of(&rest_frames(skel, p))),
+            };
+            let o = solve_bone(input, params, tracks, j, p, parent_z, &hints[j], &priors);
             done.push((j, o));
         }
         done
@@ -481,6 +478,22 @@ struct HingeInput<'a> {
     rot: &'a [Option<DMat3>],
 }
 
+/// Per frame, the rotation from the rest pose of a body part ([`BodyFrames`]).
+type Turns<'a> = &'a [Option<DMat3>];
+
+/// The pose priors on the bone being solved, each with what it needs per frame.
+#[derive(Default)]
+struct BonePriors<'a> {
+    /// The bone is a hinge's lower bone.
+    hinge: Option<HingeInput<'a>>,
+    /// The bone is a hinge's upper bone: the body's forward direction (rest pose) and its turns.
+    front: Option<(DVec3, Turns<'a>)>,
+    /// The turns of the body part that carries the bone's rest direction.
+    rest: Option<Turns<'a>>,
+    /// The parent bone as solved and the turns of the body part that carries its rest direction.
+    rel: Option<(&'a [Option<DVec3>], Turns<'a>)>,
+}
+
 /// Weight of a hinge prior's cost (the squared sine of a fold to the wrong side beyond
 /// [`HINGE_MARGIN`], times the bone's squared length) against the squared jerk of the depth.
 pub const HINGE_WEIGHT: f64 = 1.0;
@@ -514,10 +527,7 @@ fn solve_bone(
     p: usize,
     parent_z: &[f64],
     hint: &[Option<Depth>],
-    hinge: Option<HingeInput>,
-    front: Option<(DVec3, &[Option<DMat3>])>,
-    rest: Option<&[Option<DMat3>]>,
-    rel: Option<(&[Option<DVec3>], &[Option<DMat3>])>,
+    priors: &BonePriors,
 ) -> BoneOut {
     let skel = input.skeleton;
     let frames = input.frames;
@@ -569,22 +579,21 @@ fn solve_bone(
                 Depth::Far => [tiny, 0.0],
             };
         }
-        if let Some(h) = &hinge {
+        if let Some(h) = &priors.hinge {
             for (k, pr) in prior.iter_mut().enumerate() {
                 let f = s + k;
                 let (Some(up), Some(rot)) = (h.upper[f], h.rot[f]) else {
                     continue;
                 };
-                for (side, d) in [(0, Depth::Near), (1, Depth::Far)] {
-                    let lower = DVec3::new(plane[k].x, plane[k].y, d.sign() * depth_abs[k]);
-                    pr[side] += HINGE_WEIGHT
-                        * r
-                        * r
-                        * hinge_cost(skel, h.hinge, rot, up, lower, HINGE_MARGIN);
+                let readings = [Depth::Near, Depth::Far]
+                    .map(|d| DVec3::new(plane[k].x, plane[k].y, d.sign() * depth_abs[k]));
+                let c = hinge_costs(skel, h.hinge, rot, up, readings, HINGE_MARGIN);
+                for side in 0..2 {
+                    pr[side] += HINGE_WEIGHT * r * r * c[side];
                 }
             }
         }
-        if let Some((fw, rots)) = front {
+        if let Some((fw, rots)) = priors.front {
             for (k, pr) in prior.iter_mut().enumerate() {
                 let Some(rot) = rots[s + k] else { continue };
                 for (side, d) in [(0, Depth::Near), (1, Depth::Far)] {
@@ -605,13 +614,13 @@ fn solve_bone(
                 reading(k, Depth::Far).dot(dir),
             ]
         };
-        if let Some(rots) = rest {
+        if let Some(rots) = priors.rest {
             let cos: Vec<Option<[f64; 2]>> = (0..len)
                 .map(|k| Some(both(k, rest_dir(skel, j, rots[s + k]?))))
                 .collect();
             stiff_prior(&mut prior, &cos, r);
         }
-        if let Some((pb, rots)) = rel {
+        if let Some((pb, rots)) = priors.rel {
             let cos: Vec<Option<[f64; 2]>> = (0..len)
                 .map(|k| Some(both(k, rel_rest_dir(skel, j, rots[s + k]?, pb[s + k]?))))
                 .collect();
@@ -869,8 +878,10 @@ impl BodyFrames {
                 let (_, q) = bone_drawing(input, tracks, c, a, f, bp)?;
                 Some((q, bone_depth(skel.bone_length(c), q.length()).0))
             };
-            // The pair alone: more bones fit worse (measured), one wrong sign among them is enough.
-            let members = [pair.0, pair.1];
+            // The noise left in the pair's smoothed drawings (per unit of ppu).
+            let left = |c: usize| noise_px * (2.0 * variance_ratio(tracks.lam[c])).sqrt();
+            let (left_a, left_b) = (left(pair.0), left(pair.1));
+            let (ra, rb) = (skel.bone_length(pair.0), skel.bone_length(pair.1));
             let (mut n, mut bad) = (0usize, 0usize);
             let mut rots = vec![None; nf];
             for (f, slot) in rots.iter_mut().enumerate() {
@@ -878,26 +889,16 @@ impl BodyFrames {
                     continue;
                 };
                 n += 1;
-                // The noise left in the smoothed drawings, relative as the misfit is (3 sigmas).
+                // Beyond what the click noise explains (3 sigmas, relative as the misfit is).
                 let bp = input.scales_at(f).bone_ppu(skel, pair.0);
-                let left = |c: usize| noise_px * (2.0 * variance_ratio(tracks.lam[c])).sqrt() / bp;
-                let (ra, rb) = (skel.bone_length(pair.0), skel.bone_length(pair.1));
-                let tol = RIGID_MISFIT + 3.0 * (left(pair.0) * rb + left(pair.1) * ra) / (ra * rb);
+                let tol = RIGID_MISFIT + 3.0 * (left_a * rb + left_b * ra) / (bp * ra * rb);
                 if pair_misfit(skel, pair, qa, qb, za, zb) > tol {
                     bad += 1;
                 }
-                let now: Option<Vec<DVec3>> = members
-                    .iter()
-                    .map(|&c| {
-                        let (q, z) = drawn(c, f)?;
-                        Some(DVec3::new(
-                            q.x,
-                            q.y,
-                            hints[c][f].map_or(0.0, |d| d.sign() * z),
-                        ))
-                    })
-                    .collect();
-                *slot = now.and_then(|now| frame_rotation(skel, &members, &now));
+                let signed = |c: usize, q: DVec2, z: f64| {
+                    DVec3::new(q.x, q.y, hints[c][f].map_or(0.0, |d| d.sign() * z))
+                };
+                *slot = frame_rotation(skel, pair, signed(pair.0, qa, za), signed(pair.1, qb, zb));
             }
             if n > 0 && (bad as f64) <= RIGID_SHARE * n as f64 {
                 out.joints.push(a);
