@@ -127,3 +127,42 @@ fn a_skeleton_exported_to_yaml_reads_back_the_same() {
         assert!((a.offset - b.offset).length() < 1e-5);
     }
 }
+
+/// The knees and elbows of motion capture skeletons (which declare no bends) are found from
+/// their rest pose: a Mixamo-style one (z up, collar bones in line with the arms, thumbs off the
+/// hands) and a CMU-style one (arms hanging, zero-length hip and collar joints).
+#[test]
+fn the_hinges_of_motion_capture_skeletons_are_found() {
+    for (file, knees, elbows) in [
+        (
+            "dab.bvh",
+            ["LeftLeg", "RightLeg"],
+            ["LeftForeArm", "RightForeArm"],
+        ),
+        (
+            "jumping_jacks.bvh",
+            ["LeftKnee", "RightKnee"],
+            ["LeftElbow", "RightElbow"],
+        ),
+    ] {
+        let src =
+            std::fs::read_to_string(format!("{}/tests/data/{file}", env!("CARGO_MANIFEST_DIR")))
+                .unwrap();
+        let skel = celcap::skeleton::bvh::parse(&src, file).unwrap().skeleton;
+        let hinges = celcap::solve::prior::hinges(&skel);
+        let mut names: Vec<&str> = hinges.iter().map(|h| skel.name(h.joint)).collect();
+        names.sort();
+        let mut want: Vec<&str> = knees.iter().chain(&elbows).copied().collect();
+        want.sort();
+        assert_eq!(names, want, "{file}");
+        // Knees fold one way, elbows the other, and every hinge knows the body's forward.
+        for h in &hinges {
+            let front = h.front.expect("forward found");
+            let knee = knees.contains(&skel.name(h.joint));
+            assert!(
+                h.side.dot(front) * if knee { -1.0 } else { 1.0 } > 0.99,
+                "{file}"
+            );
+        }
+    }
+}

@@ -3,7 +3,7 @@
 //! beats the per-frame answer on noisy clicks.
 
 use celcap::skeleton::{bvh, Skeleton};
-use celcap::solve::{solve_frame, solve_observations, FrameObs, OrbitCamera, SolveOptions};
+use celcap::solve::{solve_frame, solve_observations, Depth, FrameObs, OrbitCamera, SolveOptions};
 use celcap::synth::{observe, to_view, Rng, View};
 use glam::{DVec2, DVec3};
 use proptest::prelude::*;
@@ -208,6 +208,53 @@ fn a_sibling_clear_of_the_plane_keeps_a_bouncing_bone_on_its_side() {
                 "frame {f}, joint {}",
                 skel.joints[j].name
             );
+        }
+    }
+}
+
+/// A knee bends backward only: a leg that starts straight (its shin in the picture plane, so the
+/// drawing and the first frame's bits cannot say which way it will fold) and then bends is read
+/// as folding backward, away from the camera when the figure faces it and toward the camera
+/// when it has its back to it. Without the plugin's `bend` both views would be read alike.
+#[test]
+fn a_knee_that_starts_straight_folds_backward_whichever_way_the_figure_faces() {
+    let skel = celcap::skeleton::registry::load_skeleton("human").unwrap();
+    let knee = skel.index_of("LeftKnee").unwrap();
+    let ankle = skel.index_of("LeftAnkle").unwrap();
+    let rest = skel.rest_positions();
+    let n = 60;
+    let worlds: Vec<Vec<DVec3>> = (0..n)
+        .map(|f| {
+            // Straight for 20 frames, then folding to 80 degrees; the shin swings back (-z).
+            let t = ((f as f64 - 20.0) / 40.0).clamp(0.0, 1.0);
+            let fold = glam::DMat3::from_rotation_x(-(80f64).to_radians() * t);
+            let mut w = rest.clone();
+            for j in 0..skel.len() {
+                if skel.is_descendant(j, knee) && j != knee {
+                    w[j] = rest[knee] + fold * (rest[j] - rest[knee]);
+                }
+            }
+            w
+        })
+        .collect();
+    for (yaw, want) in [(0.0, Depth::Far), (180.0, Depth::Near)] {
+        let view = View {
+            camera: OrbitCamera::new(yaw, 0.0),
+            pixels_per_unit: 300.0,
+            center: DVec2::new(960.0, 540.0),
+        };
+        let mut rng = Rng::new(1);
+        let mut obs: Vec<FrameObs> = worlds
+            .iter()
+            .map(|w| observe(&skel, w, &view, 0.0, &mut rng))
+            .collect();
+        for o in obs.iter_mut().skip(1) {
+            o.depth.iter_mut().for_each(|d| *d = None);
+        }
+        let times: Vec<f64> = (0..n).map(|f| f as f64 / 24.0).collect();
+        let solved = solve_observations(&skel, &obs, &times, &SolveOptions::default()).unwrap();
+        for f in 30..n {
+            assert_eq!(solved.solution.bits[f][ankle], want, "yaw {yaw}, frame {f}");
         }
     }
 }
