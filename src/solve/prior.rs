@@ -83,16 +83,15 @@ pub fn pair_misfit(
 }
 
 /// The hinge priors of a skeleton: its declared `bend`s; without any, those of a human-like rest
-/// pose ([`found_hinges`]).
+/// pose ([`found_hinges`]). The body's forward direction (for [`Hinge::front`]) comes from the
+/// feet of such a rest pose in both cases.
 pub fn hinges(skel: &Skeleton) -> Vec<Hinge> {
     let declared: Vec<(usize, DVec3)> = (0..skel.len())
         .filter_map(|j| skel.joints[j].bend.map(|b| (j, b)))
         .collect();
-    let (sides, front) = if declared.is_empty() {
-        found_hinges(skel)
-    } else {
-        (declared, None)
-    };
+    // The body's forward comes from its feet either way (a plugin does not declare it).
+    let (found, front) = found_hinges(skel);
+    let sides = if declared.is_empty() { found } else { declared };
     let mut out = Vec::new();
     for (j, side) in sides {
         let (Some(p), true) = (skel.joints[j].parent, side.is_finite()) else {
