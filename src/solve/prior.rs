@@ -31,7 +31,10 @@ pub struct Hinge {
     pub front: Option<DVec3>,
 }
 
-/// The two bones leaving `joint` ([`Skeleton::rigid_children`]) least in line (their rest offsets the least
+/// The two bones leaving `joint` ([`Skeleton::rigid_children`]) least in line, when they are at
+/// least 30 degrees apart (a Mixamo chest's neck and collar bones all point up within 20 degrees
+/// of each other: the turn about that direction, the chest's yaw, would be noise; the pelvis
+/// below does better, 86 to 78 mm on the benchmark) (their rest offsets the least
 /// parallel), when it has two of non-zero length that are not parallel.
 pub fn rigid_pair(skel: &Skeleton, joint: usize) -> Option<(usize, usize)> {
     let kids = skel.rigid_children(joint);
@@ -40,7 +43,7 @@ pub fn rigid_pair(skel: &Skeleton, joint: usize) -> Option<(usize, usize)> {
         for &b in &kids[i + 1..] {
             let (oa, ob) = (skel.joints[a].offset, skel.joints[b].offset);
             let s = oa.normalize().cross(ob.normalize()).length();
-            if s > 0.1 && best.is_none_or(|t| s > t.0) {
+            if s > 0.5 && best.is_none_or(|t| s > t.0) {
                 best = Some((s, a, b));
             }
         }
