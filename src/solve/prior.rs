@@ -34,8 +34,7 @@ pub struct Hinge {
 /// The two bones leaving `joint` ([`Skeleton::rigid_children`]) least in line, when they are at
 /// least 30 degrees apart (a Mixamo chest's neck and collar bones all point up within 20 degrees
 /// of each other: the turn about that direction, the chest's yaw, would be noise; the pelvis
-/// below does better, 86 to 78 mm on the benchmark) (their rest offsets the least
-/// parallel), when it has two of non-zero length that are not parallel.
+/// below does better, 86 to 78 mm on the benchmark).
 pub fn rigid_pair(skel: &Skeleton, joint: usize) -> Option<(usize, usize)> {
     let kids = skel.rigid_children(joint);
     let mut best: Option<(f64, usize, usize)> = None;
