@@ -294,20 +294,6 @@ pub fn rest_dir(skel: &Skeleton, j: usize, rot: DMat3) -> DVec3 {
     (rot * skel.joints[j].offset).normalize_or_zero()
 }
 
-/// Bone `j`'s rest direction carried to a frame by its parent bone: the body's turn `rot`, then
-/// the parent bone's swing from its rest direction to `parent` (unit).
-pub fn rel_rest_dir(skel: &Skeleton, j: usize, rot: DMat3, parent: DVec3) -> DVec3 {
-    let Some(p) = skel.joints[j].parent else {
-        return DVec3::ZERO;
-    };
-    let d = swing(
-        rot * skel.joints[p].offset,
-        parent,
-        rot * skel.joints[j].offset,
-    );
-    d.normalize_or_zero()
-}
-
 /// How far a reading of the upper bone points behind the body, beyond `margin` (a cosine), squared.
 pub fn front_cost(front: DVec3, rot: DMat3, upper: DVec3, margin: f64) -> f64 {
     let v = (-(upper.normalize_or_zero().dot(rot * front)) - margin).max(0.0);

@@ -25,8 +25,8 @@ use glam::{DMat3, DVec2, DVec3};
 use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
 use super::infer::{infer_signs_stacked, OrderWeights};
 use super::prior::{
-    frame_rotation, front_cost, hinge_costs, hinges, pair_misfit, rel_rest_dir, rest_dir,
-    rest_frames, rigid_pair, Hinge,
+    frame_rotation, front_cost, hinge_costs, hinges, pair_misfit, rest_dir, rest_frames,
+    rigid_pair, Hinge,
 };
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair, smooth_series};
@@ -352,7 +352,6 @@ pub fn solve_shot_with_tracks(
                     .find(|h| h.joint == j)
                     .and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
                 rest: body.first_of(&rest_frames(skel, j)),
-                rel: solved(p).zip(body.first_of(&rest_frames(skel, p))),
             };
             let o = solve_bone(input, params, tracks, j, p, parent_z, &hints[j], &priors);
             done.push((j, o));
@@ -490,8 +489,6 @@ struct BonePriors<'a> {
     front: Option<(DVec3, Turns<'a>)>,
     /// The turns of the body part that carries the bone's rest direction.
     rest: Option<Turns<'a>>,
-    /// The parent bone as solved and the turns of the body part that carries its rest direction.
-    rel: Option<(&'a [Option<DVec3>], Turns<'a>)>,
 }
 
 /// Weight of a hinge prior's cost (the squared sine of a fold to the wrong side beyond
@@ -602,27 +599,17 @@ fn solve_bone(
                 }
             }
         }
-        // A stiff bone (a collar bone, a spine segment, a hand, a thigh in a walk): one of its
-        // two readings stays near its rest direction, carried by the body's frame alone or by
-        // the parent bone too, all through the run.
-        let reading = |k: usize, d: Depth| {
-            DVec3::new(plane[k].x, plane[k].y, d.sign() * depth_abs[k]).normalize_or_zero()
-        };
-        let both = |k: usize, dir: DVec3| {
-            [
-                reading(k, Depth::Near).dot(dir),
-                reading(k, Depth::Far).dot(dir),
-            ]
-        };
+        // A stiff bone (a collar bone, a spine segment, a thigh in a walk): one of its two
+        // readings stays near its rest direction carried by the body's turn, all through the run.
         if let Some(rots) = priors.rest {
             let cos: Vec<Option<[f64; 2]>> = (0..len)
-                .map(|k| Some(both(k, rest_dir(skel, j, rots[s + k]?))))
-                .collect();
-            stiff_prior(&mut prior, &cos, r);
-        }
-        if let Some((pb, rots)) = priors.rel {
-            let cos: Vec<Option<[f64; 2]>> = (0..len)
-                .map(|k| Some(both(k, rel_rest_dir(skel, j, rots[s + k]?, pb[s + k]?))))
+                .map(|k| {
+                    let dir = rest_dir(skel, j, rots[s + k]?);
+                    Some([Depth::Near, Depth::Far].map(|d| {
+                        let b = DVec3::new(plane[k].x, plane[k].y, d.sign() * depth_abs[k]);
+                        b.normalize_or_zero().dot(dir)
+                    }))
+                })
                 .collect();
             stiff_prior(&mut prior, &cos, r);
         }
