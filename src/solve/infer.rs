@@ -138,8 +138,6 @@ pub fn infer_signs_stacked(
         *c = un(0, s[0]) + un(1, s[1]) + un(2, s[2]) + term(1, &s[..2]) + term(2, &s);
     }
     let mut back: Vec<[u8; 8]> = vec![[0; 8]; n];
-    const SIGN: [f64; 2] = [1.0, -1.0];
-    let zs = |f: usize, d: usize, s: usize| SIGN[s] * z[f * dim + d];
     let no_base;
     let base_v = match base {
         Some(b) => b,
@@ -148,62 +146,21 @@ pub fn infer_signs_stacked(
             &no_base
         }
     };
-    let bs = |f: usize, d: usize| base_v[f * dim + d];
-    // Per state (s_{f-2}, s_{f-1}, s_f) and component: the jerk without its s_{f-3} part, and
-    // the cost of the lower differences (which do not depend on s_{f-3}).
-    let mut part = vec![0.0; 8 * dim];
-    let mut jb = vec![0.0; dim];
-    #[allow(clippy::needless_range_loop)]
-    for f in 3..n {
-        for (d, j) in jb.iter_mut().enumerate() {
-            *j =
-                2.0 * joint_w * (bs(f, d) - 3.0 * bs(f - 1, d) + 3.0 * bs(f - 2, d) - bs(f - 3, d));
-        }
-        let mut next = [f64::INFINITY; 8];
-        let mut bk = [0u8; 8];
-        for m in 0..8 {
-            let (s1, s2, s3) = (m & 1, (m >> 1) & 1, (m >> 2) & 1);
-            let u = un(f, s3);
-            if u == f64::INFINITY {
-                continue;
-            }
-            let mut lower = u;
-            for d in 0..dim {
-                let (z1, z2, z3) = (zs(f - 2, d, s1), zs(f - 1, d, s2), zs(f, d, s3));
-                part[m * dim + d] = z3 - 3.0 * z2 + 3.0 * z1;
-                if wts.acc != 0.0 {
-                    let a = z3 - 2.0 * z2 + z1;
-                    let ab = bs(f, d) - 2.0 * bs(f - 1, d) + bs(f - 2, d);
-                    lower += wts.acc * (own_w * a * a + joint_w * (a + ab) * (a + ab));
-                }
-                if wts.vel != 0.0 {
-                    let v = z3 - z2;
-                    let vb = bs(f, d) - bs(f - 1, d);
-                    lower += wts.vel * (own_w * v * v + joint_w * (v + vb) * (v + vb));
-                }
-            }
-            for s0 in 0..2 {
-                let prev = s0 | s1 << 1 | s2 << 2;
-                let c = cost[prev];
-                if c == f64::INFINITY {
-                    continue;
-                }
-                // own j^2 + joint (j + jb)^2 = j (j + 2 joint jb) + joint jb^2 (own + joint = 1),
-                // and the last part is the same for every state: left out.
-                let mut jc = 0.0;
-                for d in 0..dim {
-                    let j = part[m * dim + d] - zs(f - 3, d, s0);
-                    jc += j * (j + jb[d]);
-                }
-                let t = c + lower + wts.jerk * jc;
-                if t < next[m] {
-                    next[m] = t;
-                    bk[m] = s0 as u8;
-                }
-            }
-        }
-        back[f] = bk;
-        cost = next;
+    let dp = Forward {
+        z,
+        base: base_v,
+        own_w,
+        joint_w,
+        wts,
+        unary: &unary,
+    };
+    // The loop over the components compiled for the common sizes (a bone alone, small sibling
+    // groups): the same arithmetic, without the per-component bookkeeping.
+    match dim {
+        1 => dp.run::<1>(1, &mut cost, &mut back),
+        2 => dp.run::<2>(2, &mut cost, &mut back),
+        3 => dp.run::<3>(3, &mut cost, &mut back),
+        _ => dp.run::<0>(dim, &mut cost, &mut back),
     }
     let mut m = (0..8)
         .min_by(|&a, &b| cost[a].total_cmp(&cost[b]))
@@ -218,6 +175,95 @@ pub fn infer_signs_stacked(
     out[1] = DEPTHS[(m >> 1) & 1];
     out[0] = DEPTHS[m & 1];
     out
+}
+
+/// The forward pass of [`infer_signs_stacked`] from frame 3 on: per state, the cheapest cost of
+/// the frames so far and the sign of the frame that dropped out of it.
+struct Forward<'a> {
+    z: &'a [f64],
+    base: &'a [f64],
+    own_w: f64,
+    joint_w: f64,
+    wts: OrderWeights,
+    unary: &'a [[f64; 2]],
+}
+
+impl Forward<'_> {
+    /// `D` is the number of components when known at compile time (0: `dim`, at run time).
+    #[inline(always)]
+    fn run<const D: usize>(&self, dim: usize, cost: &mut [f64; 8], back: &mut [[u8; 8]]) {
+        let dim = if D == 0 { dim } else { D };
+        let (own_w, joint_w, wts) = (self.own_w, self.joint_w, self.wts);
+        const SIGN: [f64; 2] = [1.0, -1.0];
+        let n = back.len();
+        // Per component: the jerk of the base (times 2 joint_w), and its acceleration and
+        // velocity, which do not depend on the state.
+        let mut buf = [0.0; 32];
+        let mut heap = Vec::new();
+        let scratch: &mut [f64] = if dim <= 8 {
+            &mut buf[..4 * dim]
+        } else {
+            heap.resize(4 * dim, 0.0);
+            &mut heap
+        };
+        let (jb, rest) = scratch.split_at_mut(dim);
+        let (ab, rest) = rest.split_at_mut(dim);
+        let (vb, part) = rest.split_at_mut(dim);
+        let row = |f: usize| f * dim..(f + 1) * dim;
+        let (z, b) = (self.z, self.base);
+        for f in 3..n {
+            let (z0, z1, z2, z3) = (&z[row(f - 3)], &z[row(f - 2)], &z[row(f - 1)], &z[row(f)]);
+            let (b0, b1, b2, b3) = (&b[row(f - 3)], &b[row(f - 2)], &b[row(f - 1)], &b[row(f)]);
+            for d in 0..dim {
+                jb[d] = 2.0 * joint_w * (b3[d] - 3.0 * b2[d] + 3.0 * b1[d] - b0[d]);
+                ab[d] = b3[d] - 2.0 * b2[d] + b1[d];
+                vb[d] = b3[d] - b2[d];
+            }
+            let mut next = [f64::INFINITY; 8];
+            let mut bk = [0u8; 8];
+            for m in 0..8 {
+                let (s1, s2, s3) = (m & 1, (m >> 1) & 1, (m >> 2) & 1);
+                let u = self.unary[f][s3];
+                if u == f64::INFINITY {
+                    continue;
+                }
+                let mut lower = u;
+                for d in 0..dim {
+                    let (z1, z2, z3) = (SIGN[s1] * z1[d], SIGN[s2] * z2[d], SIGN[s3] * z3[d]);
+                    part[d] = z3 - 3.0 * z2 + 3.0 * z1;
+                    if wts.acc != 0.0 {
+                        let a = z3 - 2.0 * z2 + z1;
+                        lower += wts.acc * (own_w * a * a + joint_w * (a + ab[d]) * (a + ab[d]));
+                    }
+                    if wts.vel != 0.0 {
+                        let v = z3 - z2;
+                        lower += wts.vel * (own_w * v * v + joint_w * (v + vb[d]) * (v + vb[d]));
+                    }
+                }
+                for s0 in 0..2 {
+                    let prev = s0 | s1 << 1 | s2 << 2;
+                    let c = cost[prev];
+                    if c == f64::INFINITY {
+                        continue;
+                    }
+                    // own j^2 + joint (j + jb)^2 = j (j + 2 joint jb) + joint jb^2 (own + joint
+                    // = 1), and the last part is the same for every state: left out.
+                    let mut jc = 0.0;
+                    for d in 0..dim {
+                        let j = part[d] - SIGN[s0] * z0[d];
+                        jc += j * (j + jb[d]);
+                    }
+                    let t = c + lower + wts.jerk * jc;
+                    if t < next[m] {
+                        next[m] = t;
+                        bk[m] = s0 as u8;
+                    }
+                }
+            }
+            back[f] = bk;
+            *cost = next;
+        }
+    }
 }
 
 #[cfg(test)]
