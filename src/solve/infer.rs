@@ -188,77 +188,80 @@ struct Forward<'a> {
     unary: &'a [[f64; 2]],
 }
 
+/// Per state `m = s_{f-2} | s_{f-1} << 1 | s_f << 2`, the sign of its frame `k` (0: f - 2).
+const fn state_signs(k: usize) -> [f64; 8] {
+    let mut s = [1.0; 8];
+    let mut m = 0;
+    while m < 8 {
+        if (m >> k) & 1 == 1 {
+            s[m] = -1.0;
+        }
+        m += 1;
+    }
+    s
+}
+const S1: [f64; 8] = state_signs(0);
+const S2: [f64; 8] = state_signs(1);
+const S3: [f64; 8] = state_signs(2);
+
 impl Forward<'_> {
     /// `D` is the number of components when known at compile time (0: `dim`, at run time).
+    /// Every state's cost is worked out side by side (arrays over the 8 states, which the
+    /// compiler turns into vector code) and without branches on the data: a sign the user
+    /// excluded, or an unreachable state, costs infinity, which is never below the best so far
+    /// (as if it had been skipped).
     #[inline(always)]
     fn run<const D: usize>(&self, dim: usize, cost: &mut [f64; 8], back: &mut [[u8; 8]]) {
         let dim = if D == 0 { dim } else { D };
         let (own_w, joint_w, wts) = (self.own_w, self.joint_w, self.wts);
         const SIGN: [f64; 2] = [1.0, -1.0];
-        let n = back.len();
-        // Per component: the jerk of the base (times 2 joint_w), and its acceleration and
-        // velocity, which do not depend on the state.
-        let mut buf = [0.0; 32];
-        let mut heap = Vec::new();
-        let scratch: &mut [f64] = if dim <= 8 {
-            &mut buf[..4 * dim]
-        } else {
-            heap.resize(4 * dim, 0.0);
-            &mut heap
-        };
-        let (jb, rest) = scratch.split_at_mut(dim);
-        let (ab, rest) = rest.split_at_mut(dim);
-        let (vb, part) = rest.split_at_mut(dim);
         let row = |f: usize| f * dim..(f + 1) * dim;
         let (z, b) = (self.z, self.base);
-        for f in 3..n {
+        for f in 3..back.len() {
             let (z0, z1, z2, z3) = (&z[row(f - 3)], &z[row(f - 2)], &z[row(f - 1)], &z[row(f)]);
             let (b0, b1, b2, b3) = (&b[row(f - 3)], &b[row(f - 2)], &b[row(f - 1)], &b[row(f)]);
+            let un = self.unary[f];
+            // Per state: the unary cost and the lower differences (which do not depend on
+            // s_{f-3}), and per s_{f-3} the jerk term.
+            let mut lower: [f64; 8] = std::array::from_fn(|m| un[m >> 2]);
+            let mut jc = [[0.0; 8]; 2];
             for d in 0..dim {
-                jb[d] = 2.0 * joint_w * (b3[d] - 3.0 * b2[d] + 3.0 * b1[d] - b0[d]);
-                ab[d] = b3[d] - 2.0 * b2[d] + b1[d];
-                vb[d] = b3[d] - b2[d];
+                let jb = 2.0 * joint_w * (b3[d] - 3.0 * b2[d] + 3.0 * b1[d] - b0[d]);
+                let ab = b3[d] - 2.0 * b2[d] + b1[d];
+                let vb = b3[d] - b2[d];
+                for m in 0..8 {
+                    let (z1, z2, z3) = (S1[m] * z1[d], S2[m] * z2[d], S3[m] * z3[d]);
+                    // own j^2 + joint (j + jb)^2 = j (j + 2 joint jb) + joint jb^2 (own + joint
+                    // = 1), and the last part is the same for every state: left out.
+                    let part = z3 - 3.0 * z2 + 3.0 * z1;
+                    if wts.acc != 0.0 {
+                        let a = z3 - 2.0 * z2 + z1;
+                        lower[m] += wts.acc * (own_w * a * a + joint_w * (a + ab) * (a + ab));
+                    }
+                    if wts.vel != 0.0 {
+                        let v = z3 - z2;
+                        lower[m] += wts.vel * (own_w * v * v + joint_w * (v + vb) * (v + vb));
+                    }
+                    for s0 in 0..2 {
+                        let j = part - SIGN[s0] * z0[d];
+                        jc[s0][m] += j * (j + jb);
+                    }
+                }
             }
             let mut next = [f64::INFINITY; 8];
             let mut bk = [0u8; 8];
             for m in 0..8 {
-                let (s1, s2, s3) = (m & 1, (m >> 1) & 1, (m >> 2) & 1);
-                let u = self.unary[f][s3];
-                if u == f64::INFINITY {
-                    continue;
-                }
-                let mut lower = u;
-                for d in 0..dim {
-                    let (z1, z2, z3) = (SIGN[s1] * z1[d], SIGN[s2] * z2[d], SIGN[s3] * z3[d]);
-                    part[d] = z3 - 3.0 * z2 + 3.0 * z1;
-                    if wts.acc != 0.0 {
-                        let a = z3 - 2.0 * z2 + z1;
-                        lower += wts.acc * (own_w * a * a + joint_w * (a + ab[d]) * (a + ab[d]));
-                    }
-                    if wts.vel != 0.0 {
-                        let v = z3 - z2;
-                        lower += wts.vel * (own_w * v * v + joint_w * (v + vb[d]) * (v + vb[d]));
-                    }
-                }
-                for s0 in 0..2 {
-                    let prev = s0 | s1 << 1 | s2 << 2;
-                    let c = cost[prev];
-                    if c == f64::INFINITY {
-                        continue;
-                    }
-                    // own j^2 + joint (j + jb)^2 = j (j + 2 joint jb) + joint jb^2 (own + joint
-                    // = 1), and the last part is the same for every state: left out.
-                    let mut jc = 0.0;
-                    for d in 0..dim {
-                        let j = part[d] - SIGN[s0] * z0[d];
-                        jc += j * (j + jb[d]);
-                    }
-                    let t = c + lower + wts.jerk * jc;
-                    if t < next[m] {
-                        next[m] = t;
-                        bk[m] = s0 as u8;
-                    }
-                }
+                // The two states this one can follow: s_{f-3} = near, far.
+                let prev = (m & 3) << 1;
+                let t0 = cost[prev] + lower[m] + wts.jerk * jc[0][m];
+                let t1 = cost[prev | 1] + lower[m] + wts.jerk * jc[1][m];
+                // Near on a tie.
+                let first = if t0 < f64::INFINITY {
+                    t0
+                } else {
+                    f64::INFINITY
+                };
+                (next[m], bk[m]) = if t1 < first { (t1, 1) } else { (first, 0) };
             }
             back[f] = bk;
             *cost = next;
