@@ -15,50 +15,78 @@ impl Penta {
     /// Factors `diag(w) + lambda D2^T D2` (D2 the second difference) for `w.len()` frames.
     pub fn smoother(w: &[f64], lambda: f64) -> Penta {
         let n = w.len();
-        let mut a0: Vec<f64> = w.to_vec();
-        let mut a1 = vec![0.0; n];
-        let mut a2 = vec![0.0; n];
-        if n >= 3 && lambda > 0.0 {
-            for k in 0..n - 2 {
-                // Row (1, -2, 1) at frames k, k+1, k+2.
-                a0[k] += lambda;
-                a0[k + 1] += 4.0 * lambda;
-                a0[k + 2] += lambda;
-                a1[k] -= 2.0 * lambda;
-                a1[k + 1] -= 2.0 * lambda;
-                a2[k] += lambda;
-            }
-        }
         // A ridge keeps frames without data well posed (linear trends are in the null space).
         let ridge = 1e-12 * (1.0 + lambda);
-        for a in &mut a0 {
-            *a += ridge;
+        if !(n >= 3 && lambda > 0.0) {
+            return Penta::factor_rows(n, |i| [w[i] + ridge, 0.0, 0.0]);
         }
-        Penta::factor(&a0, &a1, &a2)
+        let (l4, l2) = (4.0 * lambda, 2.0 * lambda);
+        // Row i of the sum of the penalty's rows (1, -2, 1) at frames k, k+1, k+2, added up in
+        // the order of k.
+        Penta::factor_rows(n, |i| {
+            let mut a = [w[i], 0.0, 0.0];
+            if i >= 2 {
+                a[0] += lambda;
+            }
+            if i >= 1 && i + 2 <= n {
+                a[0] += l4;
+                a[1] -= l2;
+            }
+            if i + 3 <= n {
+                a[0] += lambda;
+                a[1] -= l2;
+                a[2] += lambda;
+            }
+            a[0] += ridge;
+            a
+        })
     }
 
     /// Factors the matrix with diagonal `a0`, first and second super-diagonals `a1`, `a2`.
     pub fn factor(a0: &[f64], a1: &[f64], a2: &[f64]) -> Penta {
-        let n = a0.len();
+        Penta::factor_rows(a0.len(), |i| [a0[i], a1[i], a2[i]])
+    }
+
+    /// Factors the `n` rows `row(i)` = (diagonal, first, second super-diagonal).
+    ///
+    /// The recurrence runs on values carried in registers (the rows before the first are zeros,
+    /// which subtract nothing). Its latency is a division per row; but on a stretch of equal rows
+    /// (a smoother with every frame weighted alike) it settles within a few dozen rows on values
+    /// that reproduce themselves exactly, and from there the rows are copied until the matrix
+    /// changes (the same numbers the recurrence would give).
+    #[inline(always)]
+    fn factor_rows(n: usize, row: impl Fn(usize) -> [f64; 3]) -> Penta {
         let mut d = vec![0.0; n];
         let mut m1 = vec![0.0; n];
         let mut m2 = vec![0.0; n];
-        for i in 0..n {
-            let mut di = a0[i];
-            if i >= 1 {
-                di -= m1[i - 1] * m1[i - 1] * d[i - 1];
-            }
-            if i >= 2 {
-                di -= m2[i - 2] * m2[i - 2] * d[i - 2];
-            }
+        let same = |x: f64, y: f64| x.to_bits() == y.to_bits();
+        let same_row = |x: &[f64; 3], y: &[f64; 3]| x.iter().zip(y).all(|(x, y)| same(*x, *y));
+        // Row i - 1's d, m1, m2, row i - 2's d, m2, and row i - 1 of the matrix.
+        let (mut d1, mut p1, mut q1, mut d2, mut q2) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        let mut last = [f64::NAN; 3];
+        let mut i = 0;
+        while i < n {
+            let a = row(i);
+            let di = a[0] - p1 * p1 * d1 - q2 * q2 * d2;
             let di = if di > 1e-300 { di } else { 1e-300 };
-            d[i] = di;
-            let mut a = a1[i];
-            if i >= 1 {
-                a -= m2[i - 1] * m1[i - 1] * d[i - 1];
+            let (m1i, m2i) = ((a[1] - q1 * p1 * d1) / di, a[2] / di);
+            (d[i], m1[i], m2[i]) = (di, m1i, m2i);
+            // What row i + 1 is computed from equals what row i was.
+            let settled = same(di, d1)
+                && same(m1i, p1)
+                && same(m2i, q1)
+                && same(d1, d2)
+                && same(q1, q2)
+                && same_row(&a, &last);
+            (d1, p1, q1, d2, q2) = (di, m1i, m2i, d1, q1);
+            last = a;
+            i += 1;
+            if settled {
+                while i < n && same_row(&row(i), &last) {
+                    (d[i], m1[i], m2[i]) = (di, m1i, m2i);
+                    i += 1;
+                }
             }
-            m1[i] = a / di;
-            m2[i] = a2[i] / di;
         }
         Penta { d, m1, m2 }
     }
@@ -66,28 +94,58 @@ impl Penta {
     /// Solves A x = b in place.
     pub fn solve(&self, b: &mut [f64]) {
         let n = b.len().min(self.d.len());
+        let (d, m1, m2) = (&self.d[..n], &self.m1[..n], &self.m2[..n]);
+        let b = &mut b[..n];
+        // L y = b, then D: y_{i-1}, y_{i-2} and their multipliers carried (zeros before the
+        // first row).
+        let (mut y1, mut y2, mut p1, mut q1, mut q2) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for i in 0..n {
-            let mut y = b[i];
-            if i >= 1 {
-                y -= self.m1[i - 1] * b[i - 1];
-            }
-            if i >= 2 {
-                y -= self.m2[i - 2] * b[i - 2];
-            }
-            b[i] = y;
+            let y = b[i] - p1 * y1 - q2 * y2;
+            b[i] = y / d[i];
+            (y1, y2, p1, q1, q2) = (y, y1, m1[i], m2[i], q1);
         }
-        for (v, d) in b.iter_mut().zip(&self.d) {
-            *v /= d;
+        // L^T x = y, the last two rows first.
+        if n >= 2 {
+            b[n - 2] -= m1[n - 2] * b[n - 1];
         }
-        for i in (0..n).rev() {
-            let mut x = b[i];
-            if i + 1 < n {
-                x -= self.m1[i] * b[i + 1];
+        if n >= 3 {
+            let (mut x1, mut x2) = (b[n - 2], b[n - 1]);
+            for i in (0..n - 2).rev() {
+                let x = b[i] - m1[i] * x1 - m2[i] * x2;
+                b[i] = x;
+                (x1, x2) = (x, x1);
             }
-            if i + 2 < n {
-                x -= self.m2[i] * b[i + 2];
+        }
+    }
+
+    /// Solves A x = b and A u = c in place, in one pass (each right-hand side's recurrence
+    /// waits on its own previous rows: two of them keep the processor busy). The same numbers
+    /// as [`Penta::solve`] on each.
+    pub fn solve_pair(&self, b: &mut [f64], c: &mut [f64]) {
+        let n = b.len().min(c.len()).min(self.d.len());
+        let (d, m1, m2) = (&self.d[..n], &self.m1[..n], &self.m2[..n]);
+        let (b, c) = (&mut b[..n], &mut c[..n]);
+        let (mut y1, mut y2, mut z1, mut z2) = (0.0, 0.0, 0.0, 0.0);
+        let (mut p1, mut q1, mut q2) = (0.0, 0.0, 0.0);
+        for i in 0..n {
+            let y = b[i] - p1 * y1 - q2 * y2;
+            let z = c[i] - p1 * z1 - q2 * z2;
+            b[i] = y / d[i];
+            c[i] = z / d[i];
+            (y1, y2, z1, z2, p1, q1, q2) = (y, y1, z, z1, m1[i], m2[i], q1);
+        }
+        if n >= 2 {
+            b[n - 2] -= m1[n - 2] * b[n - 1];
+            c[n - 2] -= m1[n - 2] * c[n - 1];
+        }
+        if n >= 3 {
+            let (mut x1, mut x2, mut u1, mut u2) = (b[n - 2], b[n - 1], c[n - 2], c[n - 1]);
+            for i in (0..n - 2).rev() {
+                let x = b[i] - m1[i] * x1 - m2[i] * x2;
+                let u = c[i] - m1[i] * u1 - m2[i] * u2;
+                (b[i], c[i]) = (x, u);
+                (x1, x2, u1, u2) = (x, x1, u, u1);
             }
-            b[i] = x;
         }
     }
 }
@@ -106,8 +164,7 @@ pub fn smooth_series(y: &mut [f64], w: &[f64], lambda: f64) {
 pub fn smooth_pair(xs: &mut [f64], ys: &mut [f64], lambda: f64) {
     let w = vec![1.0; xs.len()];
     let p = Penta::smoother(&w, lambda);
-    p.solve(xs);
-    p.solve(ys);
+    p.solve_pair(xs, ys);
 }
 
 /// Mean square of the second differences of a series.
