@@ -260,6 +260,70 @@ mod tests {
         x
     }
 
+    /// The factorisation row by row as written in the textbook, every row computed.
+    fn plain_factor(a0: &[f64], a1: &[f64], a2: &[f64]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let n = a0.len();
+        let (mut d, mut m1, mut m2) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        for i in 0..n {
+            let mut di = a0[i];
+            let mut a = a1[i];
+            if i >= 1 {
+                di -= m1[i - 1] * m1[i - 1] * d[i - 1];
+                a -= m2[i - 1] * m1[i - 1] * d[i - 1];
+            }
+            if i >= 2 {
+                di -= m2[i - 2] * m2[i - 2] * d[i - 2];
+            }
+            d[i] = if di > 1e-300 { di } else { 1e-300 };
+            m1[i] = a / d[i];
+            m2[i] = a2[i] / d[i];
+        }
+        (d, m1, m2)
+    }
+
+    #[test]
+    fn a_settled_factor_is_copied_exactly() {
+        // Long stretches of equal weights (where the factor settles and is copied), with a
+        // change of weight in the middle and at the end.
+        for lambda in [0.0, 0.01, 0.3, 2.0, 3.0, 37.0, 1e3, 1e5] {
+            let w: Vec<f64> = (0..1000)
+                .map(|i| match i {
+                    400..=449 => 0.25,
+                    990.. => 0.0,
+                    _ => 1.0,
+                })
+                .collect();
+            let p = Penta::smoother(&w, lambda);
+            let n = w.len();
+            let (mut a0, mut a1, mut a2) = (w.clone(), vec![0.0; n], vec![0.0; n]);
+            if lambda > 0.0 {
+                for k in 0..n - 2 {
+                    a0[k] += lambda;
+                    a0[k + 1] += 4.0 * lambda;
+                    a0[k + 2] += lambda;
+                    a1[k] -= 2.0 * lambda;
+                    a1[k + 1] -= 2.0 * lambda;
+                    a2[k] += lambda;
+                }
+            }
+            a0.iter_mut().for_each(|a| *a += 1e-12 * (1.0 + lambda));
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            let (d, m1, m2) = plain_factor(&a0, &a1, &a2);
+            assert_eq!(bits(&p.d), bits(&d), "{lambda}");
+            assert_eq!(bits(&p.m1), bits(&m1), "{lambda}");
+            assert_eq!(bits(&p.m2), bits(&m2), "{lambda}");
+            // Two right-hand sides at once are each solved as alone.
+            let y: Vec<f64> = (0..n).map(|i| (i as f64 * 0.1).sin()).collect();
+            let (mut b, mut e) = (y.clone(), y.clone());
+            let mut c: Vec<f64> = y.iter().map(|v| -3.0 * v).collect();
+            let mut f = c.clone();
+            p.solve_pair(&mut b, &mut c);
+            p.solve(&mut e);
+            p.solve(&mut f);
+            assert_eq!((bits(&b), bits(&c)), (bits(&e), bits(&f)), "{lambda}");
+        }
+    }
+
     proptest! {
         #[test]
         fn banded_solve_matches_dense(
