@@ -14,6 +14,7 @@
 pub mod camera;
 pub mod frame;
 pub mod infer;
+mod par;
 pub mod pipeline;
 pub mod robust;
 pub mod root;

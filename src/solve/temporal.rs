@@ -20,10 +20,13 @@
 //! Strength 0 (no noise) is the paper's per-frame answer with the inferred bits
 //! ([`super::solve_frame`]).
 
+use std::sync::OnceLock;
+
 use glam::{DVec2, DVec3};
 
 use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
 use super::infer::{infer_signs_stacked, OrderWeights};
+use super::par::run_graph;
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair, smooth_series};
 use super::Depth;
@@ -295,63 +298,73 @@ pub fn solve_shot_with_tracks(
         })
         .collect();
     let mut clamped: Vec<Vec<Clamp>> = vec![Vec::new(); nf];
-    // Bones are independent but for the joint term of the near/far cost, which needs the parent's
-    // depth: the subtrees under the root's children go to two threads.
-    let kids: Vec<usize> = skel.children(0).collect();
-    let mut group = vec![0usize; nj];
-    let mut sizes = [0usize; 2];
-    let mut subtree: Vec<(usize, usize)> = kids
-        .iter()
-        .map(|&k| (k, (0..nj).filter(|&j| skel.is_descendant(j, k)).count()))
+    // The pieces, each waiting for what it reads: every bone's drawing; the near/far hints of
+    // each sibling group, on its members' drawings; every bone, on its drawing, its group's
+    // hints and its parent's depth (the joint term of the near/far cost).
+    let parent = |j: usize| skel.joints[j].parent.unwrap_or(0);
+    let groups: Vec<usize> = (0..nj)
+        .filter(|&p| sibling_members(skel, p).len() >= 2)
         .collect();
-    subtree.sort_by_key(|t| std::cmp::Reverse(t.1));
-    for (k, size) in subtree {
-        let g = if sizes[0] <= sizes[1] { 0 } else { 1 };
-        sizes[g] += size;
-        for (j, slot) in group.iter_mut().enumerate() {
-            if skel.is_descendant(j, k) {
-                *slot = g;
-            }
-        }
-    }
+    let group_at = |p: usize| groups.iter().position(|&g| g == p);
+    let pieces: Vec<Piece> = (1..nj)
+        .map(Piece::Drawing)
+        .chain((0..groups.len()).map(Piece::Group))
+        .chain((1..nj).map(Piece::Bone))
+        .collect();
+    let index = |piece: Piece| pieces.iter().position(|&q| q == piece);
+    let deps: Vec<Vec<usize>> = pieces
+        .iter()
+        .map(|&piece| match piece {
+            Piece::Drawing(_) => Vec::new(),
+            Piece::Group(g) => sibling_members(skel, groups[g])
+                .into_iter()
+                .filter_map(|c| index(Piece::Drawing(c)))
+                .collect(),
+            Piece::Bone(j) => [
+                index(Piece::Drawing(j)),
+                group_at(parent(j)).and_then(|g| index(Piece::Group(g))),
+                index(Piece::Bone(parent(j))),
+            ]
+            .into_iter()
+            .flatten()
+            .collect(),
+        })
+        .collect();
+    let drawings: Vec<OnceLock<Drawing>> = (0..nj).map(|_| OnceLock::new()).collect();
+    let hints: Vec<OnceLock<Vec<Vec<Option<Depth>>>>> =
+        groups.iter().map(|_| OnceLock::new()).collect();
+    let outs: Vec<OnceLock<BoneOut>> = (0..nj).map(|_| OnceLock::new()).collect();
     let zeros = vec![0.0; nf];
-    let hints = sibling_hints(input, tracks);
-    let run_group = |g: usize| -> Vec<(usize, BoneOut)> {
-        let mut done: Vec<(usize, BoneOut)> = Vec::new();
-        for (j, &gj) in group.iter().enumerate().skip(1) {
-            if gj != g {
-                continue;
-            }
-            let p = skel.joints[j].parent.unwrap_or(0);
+    let no_hint = vec![None; nf];
+    // Two threads when the shot is long enough to pay.
+    run_graph(&deps, nf * nj >= 4000, |t| match pieces[t] {
+        Piece::Drawing(j) => {
+            let _ = drawings[j].set(bone_drawings(input, tracks, j, parent(j)));
+        }
+        Piece::Group(g) => {
+            let all: Vec<&[Option<(DVec2, DVec2)>]> = drawings
+                .iter()
+                .map(|d| d.get().map_or(&[][..], Vec::as_slice))
+                .collect();
+            let _ = hints[g].set(sibling_hints(input, &all, [groups[g]]));
+        }
+        Piece::Bone(j) => {
+            let p = parent(j);
+            let hint = group_at(p).map_or(&no_hint, |g| &finished(&hints[g])[j]);
             let parent_z = if p == 0 {
                 &zeros
             } else {
-                match done.iter().find(|(k, _)| *k == p) {
-                    Some((_, o)) => &o.zrel,
-                    None => &zeros,
-                }
+                &finished(&outs[p]).zrel
             };
-            let o = solve_bone(input, params, tracks, j, p, parent_z, &hints[j]);
-            done.push((j, o));
+            let drawing = finished(&drawings[j]);
+            let o = solve_bone(input, params, tracks, j, parent_z, hint, drawing);
+            let _ = outs[j].set(o);
         }
-        done
-    };
-    let results: Vec<(usize, BoneOut)> = if nf * nj >= 4000 {
-        std::thread::scope(|sc| {
-            let other = sc.spawn(|| run_group(1));
-            let mut a = run_group(0);
-            a.extend(
-                other
-                    .join()
-                    .unwrap_or_else(|e| std::panic::resume_unwind(e)),
-            );
-            a
-        })
-    } else {
-        let mut a = run_group(0);
-        a.extend(run_group(1));
-        a
-    };
+    });
+    let results = outs
+        .into_iter()
+        .enumerate()
+        .filter_map(|(j, o)| Some((j, o.into_inner()?)));
     let mut bone: Vec<Vec<Option<DVec3>>> = vec![vec![None; nj]; nf];
     for (j, o) in results {
         for f in 0..nf {
@@ -416,17 +429,48 @@ struct BoneOut {
     clamps: Vec<(usize, Clamp)>,
 }
 
-/// Solves one bone over the shot: `parent_z` is its parent's depth relative to the root.
+/// A piece of [`solve_shot_with_tracks`]: a bone's drawing (by its end joint), a sibling group's
+/// hints (by its index), a bone's solve.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Piece {
+    Drawing(usize),
+    Group(usize),
+    Bone(usize),
+}
+
+/// The result of a piece another one waits for.
+fn finished<T>(cell: &OnceLock<T>) -> &T {
+    cell.get()
+        .expect("a piece is finished before the pieces waiting for it start")
+}
+
+/// A bone's [`bone_drawing`] at every frame.
+type Drawing = Vec<Option<(DVec2, DVec2)>>;
+
+/// The bone from `p` to `j` at every frame of the shot (each frame's drawing worked out once, for
+/// the bone's own solve and its sibling group).
+fn bone_drawings(input: &ShotInput, tracks: &Tracks, j: usize, p: usize) -> Drawing {
+    let skel = input.skeleton;
+    let fixed_bppu = (input.scales.len() == 1).then(|| input.scales[0].bone_ppu(skel, j));
+    let bppu = |f: usize| fixed_bppu.unwrap_or_else(|| input.scales_at(f).bone_ppu(skel, j));
+    (0..input.frames.len())
+        .map(|f| bone_drawing(input, tracks, j, p, f, bppu(f)))
+        .collect()
+}
+
+/// Solves one bone over the shot: `parent_z` is its parent's depth relative to the root,
+/// `drawing` its [`bone_drawings`].
 fn solve_bone(
     input: &ShotInput,
     params: &TemporalParams,
     tracks: &Tracks,
     j: usize,
-    p: usize,
     parent_z: &[f64],
     hint: &[Option<Depth>],
+    drawing: &[Option<(DVec2, DVec2)>],
 ) -> BoneOut {
     let skel = input.skeleton;
+    let p = skel.joints[j].parent.unwrap_or(0);
     let frames = input.frames;
     let nf = frames.len();
     let noise = if params.noise_px.is_finite() {
@@ -445,7 +489,7 @@ fn solve_bone(
     let r = skel.bone_length(j);
     let fixed_bppu = (input.scales.len() == 1).then(|| input.scales[0].bone_ppu(skel, j));
     let bppu = |f: usize| fixed_bppu.unwrap_or_else(|| input.scales_at(f).bone_ppu(skel, j));
-    let drawn = |f: usize| bone_drawing(input, tracks, j, p, f, bppu(f));
+    let drawn = |f: usize| drawing[f];
     let mut last_sign: Option<Depth> = None;
     for (s, e) in runs(nf, |f| drawn(f).is_some()) {
         let len = e - s;
@@ -580,22 +624,23 @@ fn pattern_sign(m: usize, i: usize) -> f64 {
 /// product of their depths (`z_i z_j = o_i . o_j - d_i . d_j`), and only the whole group's
 /// mirror image is left to the inference over time, on the stacked depths of all of them (a
 /// group is rarely all in the picture plane at once, where a single bone often is).
-fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> {
+/// The groups are those at the joints `at`; `drawings` holds every member's [`bone_drawings`]
+/// (by joint).
+fn sibling_hints(
+    input: &ShotInput,
+    drawings: &[&[Option<(DVec2, DVec2)>]],
+    at: impl IntoIterator<Item = usize>,
+) -> Vec<Vec<Option<Depth>>> {
     let skel = input.skeleton;
     let frames = input.frames;
     let nf = frames.len();
     let nj = skel.len();
     let mut out = vec![vec![None; nf]; nj];
-    for p in 0..nj {
-        let mut members: Vec<usize> = skel
-            .children(p)
-            .filter(|&c| skel.bone_length(c) > 0.0)
-            .collect();
+    for p in at {
+        let members = sibling_members(skel, p);
         if members.len() < 2 {
             continue;
         }
-        members.sort_by(|&a, &b| skel.bone_length(b).total_cmp(&skel.bone_length(a)));
-        members.truncate(6);
         let k = members.len();
         let rest: Vec<Vec<f64>> = members
             .iter()
@@ -609,13 +654,11 @@ fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> 
         let drawn = |f: usize| -> Option<Vec<DVec2>> {
             members
                 .iter()
-                .map(|&c| {
-                    let b = input.scales_at(f).bone_ppu(skel, c);
-                    bone_drawing(input, tracks, c, p, f, b).map(|(_, q)| q)
-                })
+                .map(|&c| drawings[c][f].map(|(_, q)| q))
                 .collect()
         };
-        for (s, e) in runs(nf, |f| drawn(f).is_some()) {
+        let all_drawn = |f: usize| members.iter().all(|&c| drawings[c][f].is_some());
+        for (s, e) in runs(nf, all_drawn) {
             let len = e - s;
             let mut z = vec![0.0; len * k];
             let mut fixed = vec![None; len];
@@ -692,4 +735,16 @@ fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> 
         }
     }
     out
+}
+
+/// The bones of the sibling group at joint `p`, longest first (at most 6; zero-length bones
+/// have no side). Fewer than 2: no group.
+fn sibling_members(skel: &Skeleton, p: usize) -> Vec<usize> {
+    let mut members: Vec<usize> = skel
+        .children(p)
+        .filter(|&c| skel.bone_length(c) > 0.0)
+        .collect();
+    members.sort_by(|&a, &b| skel.bone_length(b).total_cmp(&skel.bone_length(a)));
+    members.truncate(6);
+    members
 }

@@ -1,0 +1,176 @@
+//! Work shared by two threads: the whole-shot solve is a few dozen pieces of a fraction of a
+//! millisecond each, some waiting on others (a bone on its parent's depth), so they are handed
+//! out as they become ready rather than split in two fixed halves, which leaves a thread idle
+//! when one half holds the longer chain. Every piece's result depends on its inputs only, never
+//! on which thread ran it or when: the answer is the same on one thread or two.
+
+use std::sync::{Condvar, Mutex, MutexGuard, PoisonError};
+
+/// What the workers share.
+struct Queue {
+    /// Tasks whose dependencies are done, not started.
+    ready: Vec<usize>,
+    /// Per task, how many of its dependencies are not done.
+    waiting: Vec<usize>,
+    /// Tasks not done.
+    left: usize,
+    /// A task panicked: the other worker stops (the panic is passed on).
+    failed: bool,
+}
+
+/// Runs `task(t)` for every task `t` once all of `deps[t]` (indices of tasks) are done, on two
+/// threads when `parallel` (the calling one and one more). Of the ready tasks the one heading the
+/// longest chain of tasks waiting on it goes first (the lowest index on a tie), so the chain that
+/// decides the end starts early. Panics if the dependencies have a cycle (before running any).
+pub(crate) fn run_graph(deps: &[Vec<usize>], parallel: bool, task: impl Fn(usize) + Sync) {
+    let n = deps.len();
+    let mut dependents = vec![Vec::new(); n];
+    for (t, ds) in deps.iter().enumerate() {
+        for &d in ds {
+            dependents[d].push(t);
+        }
+    }
+    let chain = chain_lengths(&dependents);
+    let waiting: Vec<usize> = deps.iter().map(Vec::len).collect();
+    let queue = Mutex::new(Queue {
+        ready: (0..n).filter(|&t| waiting[t] == 0).collect(),
+        waiting,
+        left: n,
+        failed: false,
+    });
+    let wake = Condvar::new();
+    let worker = || {
+        let mut q = lock(&queue);
+        loop {
+            let pick = (0..q.ready.len())
+                .max_by_key(|&k| (chain[q.ready[k]], std::cmp::Reverse(q.ready[k])));
+            let t = match pick {
+                _ if q.failed || q.left == 0 => return,
+                Some(k) => q.ready.swap_remove(k),
+                None => {
+                    q = wake.wait(q).unwrap_or_else(PoisonError::into_inner);
+                    continue;
+                }
+            };
+            drop(q);
+            let guard = FailOnPanic(&queue, &wake);
+            task(t);
+            std::mem::drop(guard);
+            q = lock(&queue);
+            q.left -= 1;
+            for &d in &dependents[t] {
+                q.waiting[d] -= 1;
+                if q.waiting[d] == 0 {
+                    q.ready.push(d);
+                }
+            }
+            wake.notify_all();
+        }
+    };
+    if parallel && n > 1 {
+        std::thread::scope(|sc| {
+            let other = sc.spawn(worker);
+            worker();
+            if let Err(e) = other.join() {
+                std::panic::resume_unwind(e);
+            }
+        });
+    } else {
+        worker();
+    }
+}
+
+/// The queue, whether or not a panicking worker held it (a panic never leaves it half updated:
+/// tasks run outside the lock).
+fn lock(queue: &Mutex<Queue>) -> MutexGuard<'_, Queue> {
+    queue.lock().unwrap_or_else(PoisonError::into_inner)
+}
+
+/// Per task, the number of tasks in the longest chain starting at it (itself included).
+/// Panics if the dependencies have a cycle.
+fn chain_lengths(dependents: &[Vec<usize>]) -> Vec<usize> {
+    let n = dependents.len();
+    // A topological order (every task after those it waits on), then back to front.
+    let mut waiting = vec![0usize; n];
+    for ds in dependents {
+        for &d in ds {
+            waiting[d] += 1;
+        }
+    }
+    let mut order: Vec<usize> = (0..n).filter(|&t| waiting[t] == 0).collect();
+    let mut k = 0;
+    while k < order.len() {
+        for &d in &dependents[order[k]] {
+            waiting[d] -= 1;
+            if waiting[d] == 0 {
+                order.push(d);
+            }
+        }
+        k += 1;
+    }
+    assert_eq!(order.len(), n, "run_graph: the dependencies have a cycle");
+    let mut len = vec![0usize; n];
+    for &t in order.iter().rev() {
+        len[t] = 1 + dependents[t].iter().map(|&d| len[d]).max().unwrap_or(0);
+    }
+    len
+}
+
+/// Marks the queue failed when dropped during a panic (the other worker must not wait forever
+/// for a task that will never be done).
+struct FailOnPanic<'a>(&'a Mutex<Queue>, &'a Condvar);
+
+impl Drop for FailOnPanic<'_> {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            let mut q = lock(self.0);
+            q.failed = true;
+            self.1.notify_all();
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+
+    #[test]
+    fn every_task_runs_once_after_its_dependencies() {
+        // A tree like a skeleton's: task t waits on (t - 1) / 2.
+        let n = 40;
+        let deps: Vec<Vec<usize>> = (0..n)
+            .map(|t| if t == 0 { vec![] } else { vec![(t - 1) / 2] })
+            .collect();
+        for parallel in [false, true] {
+            let clock = AtomicUsize::new(0);
+            let at: Vec<AtomicUsize> = (0..n).map(|_| AtomicUsize::new(usize::MAX)).collect();
+            run_graph(&deps, parallel, |t| {
+                for &d in &deps[t] {
+                    assert!(at[d].load(Ordering::SeqCst) != usize::MAX);
+                }
+                let was = at[t].swap(clock.fetch_add(1, Ordering::SeqCst), Ordering::SeqCst);
+                assert_eq!(was, usize::MAX, "task {t} ran twice");
+            });
+            assert!(at.iter().all(|a| a.load(Ordering::SeqCst) < n));
+        }
+    }
+
+    #[test]
+    fn chains_are_counted_from_their_head() {
+        // 0 -> 1 -> 2, 0 -> 3.
+        let dependents = vec![vec![1, 3], vec![2], vec![], vec![]];
+        assert_eq!(chain_lengths(&dependents), vec![3, 2, 1, 1]);
+    }
+
+    #[test]
+    fn a_panicking_task_is_passed_on() {
+        let deps: Vec<Vec<usize>> = (0..8)
+            .map(|t| if t == 0 { vec![] } else { vec![0] })
+            .collect();
+        let r = std::panic::catch_unwind(|| {
+            run_graph(&deps, true, |t| assert!(t != 3, "task 3"));
+        });
+        assert!(r.is_err());
+    }
+}
