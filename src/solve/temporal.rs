@@ -561,6 +561,9 @@ fn solve_bone(
                 .collect();
             smooth_series(&mut z, &w, lam * params.z_gain);
         }
+        // Once per run: for a zero-length bone this is a subnormal number, and making one
+        // costs the processor a hundred cycles or more.
+        let tiny = 1e-12 * r.max(1e-300);
         for k in 0..len {
             let f = s + k;
             let mut zk = z[k];
@@ -572,7 +575,7 @@ fn solve_bone(
             let mut v = DVec3::new(plane[k].x, plane[k].y, zk);
             if lam > 0.0 {
                 let l = v.length();
-                if l > 1e-12 * r.max(1e-300) {
+                if l > tiny {
                     v *= r / l;
                 }
             }
