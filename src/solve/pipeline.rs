@@ -2,13 +2,18 @@
 //! scales estimated where the user gave none, bits chosen where the user gave none, root depth by
 //! plan.
 
-use super::robust::{bone_bounds, combine, misfit, triple_median};
+use std::sync::OnceLock;
+
+use glam::DVec2;
+
+use super::par::run_graph;
+use super::robust::{bone_bound, combine, misfit, triple_median_of};
 use super::root::RootPlan;
 use super::scale::{estimate_scales, ScaleEstimate};
 use super::shot::{ShotInput, ShotSolution};
 use super::temporal::{
-    shot_noise, smoothed_frames, smoothed_tracks, solve_shot_with_tracks, TemporalParams,
-    SCALE_XY_GAIN,
+    root_track, shot_noise, smoothed_click, smoothed_noise, smoothed_track, smoothed_tracks,
+    solve_shot_with_tracks, TemporalParams, Tracks, SCALE_XY_GAIN,
 };
 use super::{FrameObs, Scales};
 use crate::skeleton::Skeleton;
@@ -79,15 +84,16 @@ pub fn solve_observations(
         }
     };
     let params = TemporalParams::new(smoothing);
-    let tracks = smoothed_tracks(skeleton, frames, smoothing, params.xy_gain);
-    let scales = if smoothing > 0.0 {
-        let scale_tracks = smoothed_tracks(skeleton, frames, smoothing, SCALE_XY_GAIN);
-        let (smooth, rest) = smoothed_frames(frames, smoothing, &scale_tracks);
+    let (tracks, scales) = if smoothing > 0.0 {
+        let (tracks, per_bone, scale_tracks) =
+            smoothed(skeleton, frames, smoothing, params.xy_gain);
+        let smooth = |f: usize, j: usize| {
+            smoothed_click(frames, f, (j > 0).then(|| scale_tracks[j].as_slice()))
+        };
         // What the shot says about its scale, robust to the noise (reported even when the user
         // gave one, which wins).
-        let per_bone = bone_bounds(skeleton, &smooth, rest);
         let bound = combine(&per_bone, None);
-        let ppu = triple_median(skeleton, &smooth, bound).or(bound);
+        let ppu = triple_median_of(skeleton, frames.len(), smooth, bound).or(bound);
         estimate.pixels_per_unit = ppu.or(estimate.pixels_per_unit);
         let ppu = options.pixels_per_unit.or(estimate.pixels_per_unit)?;
         for (si, seg) in skeleton.segments.iter().enumerate() {
@@ -102,9 +108,13 @@ pub fn solve_observations(
                 }
             });
         }
-        estimate.scales(options.pixels_per_unit, &options.segment_scales)?
+        let scales = estimate.scales(options.pixels_per_unit, &options.segment_scales)?;
+        (tracks, scales)
     } else {
-        exact_scales
+        (
+            smoothed_tracks(skeleton, frames, smoothing, params.xy_gain),
+            exact_scales,
+        )
     };
     let input = ShotInput {
         skeleton,
@@ -120,4 +130,108 @@ pub fn solve_observations(
         estimate,
         smoothing,
     })
+}
+
+/// A piece of [`smoothed`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Piece {
+    /// A joint's track for the solve.
+    Track(usize),
+    /// A joint's track for the scale estimate.
+    ScaleTrack(usize),
+    /// The noise left in the scale estimate's tracks.
+    Rest,
+    /// The bound of the bone ending at a joint.
+    Bound(usize),
+}
+
+/// The solve's tracks ([`smoothed_tracks`] with gain `xy_gain`), the per-bone scale bounds
+/// ([`bone_bounds`] on [`smoothed_frames`] with [`SCALE_XY_GAIN`]) and the scale estimate's
+/// tracks (per joint, the root's empty), without building the smoothed frames; every joint's
+/// tracks and every bone's bound are pieces shared by two threads when the shot is long enough
+/// to pay (a bound waits for the tracks of its bone's ends and the noise they leave).
+fn smoothed(
+    skeleton: &Skeleton,
+    frames: &[FrameObs],
+    noise_px: f64,
+    xy_gain: f64,
+) -> (Tracks, Vec<Option<(f64, bool)>>, Vec<Vec<Option<DVec2>>>) {
+    let nj = skeleton.len();
+    let parent = |j: usize| skeleton.joints[j].parent;
+    let pieces: Vec<Piece> = (1..nj)
+        .map(Piece::ScaleTrack)
+        .chain([Piece::Rest])
+        .chain(
+            skeleton
+                .bones()
+                .filter(|&j| parent(j).is_some())
+                .map(Piece::Bound),
+        )
+        .chain((1..nj).map(Piece::Track))
+        .collect();
+    let index = |piece: Piece| pieces.iter().position(|&q| q == piece);
+    let deps: Vec<Vec<usize>> = pieces
+        .iter()
+        .map(|&piece| match piece {
+            Piece::Track(_) | Piece::ScaleTrack(_) => Vec::new(),
+            Piece::Rest => (1..nj)
+                .filter_map(|j| index(Piece::ScaleTrack(j)))
+                .collect(),
+            Piece::Bound(_) => index(Piece::Rest).into_iter().collect(),
+        })
+        .collect();
+    let cells = |n: usize| -> Vec<OnceLock<(Vec<Option<DVec2>>, f64)>> {
+        (0..n).map(|_| OnceLock::new()).collect()
+    };
+    let (track, scale_track) = (cells(nj), cells(nj));
+    let rest = OnceLock::new();
+    let bound: Vec<OnceLock<Option<(f64, bool)>>> = (0..nj).map(|_| OnceLock::new()).collect();
+    run_graph(&deps, frames.len() * nj >= 4000, |t| match pieces[t] {
+        Piece::Track(j) => {
+            let _ = track[j].set(smoothed_track(frames, j, noise_px, xy_gain));
+        }
+        Piece::ScaleTrack(j) => {
+            let _ = scale_track[j].set(smoothed_track(frames, j, noise_px, SCALE_XY_GAIN));
+        }
+        Piece::Rest => {
+            let lam: Vec<f64> = scale_track
+                .iter()
+                .map(|c| c.get().map_or(0.0, |t| t.1))
+                .collect();
+            let _ = rest.set(smoothed_noise(noise_px, &lam));
+        }
+        Piece::Bound(j) => {
+            let p = parent(j).unwrap_or(0);
+            let at = |k: usize| (k > 0).then(|| finished_track(&scale_track[k]));
+            let (tj, tp) = (at(j), at(p));
+            let drawn =
+                |f: usize| Some(smoothed_click(frames, f, tj)? - smoothed_click(frames, f, tp)?);
+            let sigma = *rest.get().expect("the noise is finished before the bounds");
+            let _ = bound[j].set(bone_bound(skeleton, j, frames.len(), drawn, sigma));
+        }
+    });
+    let owned =
+        |cells: Vec<OnceLock<(Vec<Option<DVec2>>, f64)>>| -> (Vec<Vec<Option<DVec2>>>, Vec<f64>) {
+            cells
+                .into_iter()
+                .map(|c| c.into_inner().unwrap_or((Vec::new(), 0.0)))
+                .unzip()
+        };
+    let (mut rel, lam) = owned(track);
+    if let Some(r) = rel.first_mut() {
+        *r = root_track(frames);
+    }
+    let per_bone = bound
+        .into_iter()
+        .map(|b| b.into_inner().flatten())
+        .collect();
+    (Tracks { rel, lam }, per_bone, owned(scale_track).0)
+}
+
+/// A track another piece waits for.
+fn finished_track(cell: &OnceLock<(Vec<Option<DVec2>>, f64)>) -> &[Option<DVec2>] {
+    &cell
+        .get()
+        .expect("a track is finished before the bounds on it")
+        .0
 }

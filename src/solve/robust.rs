@@ -60,60 +60,82 @@ pub fn bone_bounds(
     frames: &[FrameObs],
     sigma_px: f64,
 ) -> Vec<Option<(f64, bool)>> {
-    let nv = 2.0 * sigma_px * sigma_px;
     let mut out = vec![None; skeleton.len()];
     for j in skeleton.bones() {
         let Some(p) = skeleton.joints[j].parent else {
             continue;
         };
-        let r = skeleton.bone_length(j);
-        if r <= 0.0 {
-            continue;
-        }
         let drawn = |f: usize| Some(click(&frames[f], j)? - click(&frames[f], p)?);
-        let mut f = 0;
-        let (mut best, mut best_noise) = (0.0f64, 0.0f64);
-        while f < frames.len() {
-            if drawn(f).is_none() {
-                f += 1;
-                continue;
-            }
-            let s = f;
-            while f < frames.len() && drawn(f).is_some() {
-                f += 1;
-            }
-            // Smoothed once more per bone: what is left of the noise at a bone's longest drawing
-            // is what biases the bound.
-            let mut xs: Vec<f64> = (s..f).map(|k| drawn(k).unwrap().x).collect();
-            let mut ys: Vec<f64> = (s..f).map(|k| drawn(k).unwrap().y).collect();
-            let lam = strength(&xs, &ys, nv, 1.0);
-            if lam > 0.0 {
-                smooth_pair(&mut xs, &mut ys, lam);
-            }
-            let rest = (nv * variance_ratio(lam)).sqrt();
-            for k in 0..f - s {
-                let l = (xs[k] * xs[k] + ys[k] * ys[k]).sqrt();
-                if l - EDGE_SIGMAS * rest > best - EDGE_SIGMAS * best_noise {
-                    best = l;
-                    best_noise = rest;
-                }
-            }
-        }
-        if best <= 0.0 {
-            continue;
-        }
-        let v = (best - EDGE_SIGMAS * best_noise).max(0.0) / r;
-        out[j] = Some((v, best_noise <= MAX_REL_NOISE * best));
+        out[j] = bone_bound(skeleton, j, frames.len(), drawn, sigma_px);
     }
     out
+}
+
+/// The value of [`bone_bounds`] for the bone ending at joint `j`, drawn `drawn(f)` (pixels) at
+/// frame f of `nf`.
+pub(crate) fn bone_bound(
+    skeleton: &Skeleton,
+    j: usize,
+    nf: usize,
+    drawn: impl Fn(usize) -> Option<DVec2>,
+    sigma_px: f64,
+) -> Option<(f64, bool)> {
+    let nv = 2.0 * sigma_px * sigma_px;
+    let r = skeleton.bone_length(j);
+    if r <= 0.0 {
+        return None;
+    }
+    let mut f = 0;
+    let (mut best, mut best_noise) = (0.0f64, 0.0f64);
+    while f < nf {
+        if drawn(f).is_none() {
+            f += 1;
+            continue;
+        }
+        let s = f;
+        while f < nf && drawn(f).is_some() {
+            f += 1;
+        }
+        // Smoothed once more per bone: what is left of the noise at a bone's longest drawing
+        // is what biases the bound.
+        let mut xs: Vec<f64> = (s..f).map(|k| drawn(k).unwrap().x).collect();
+        let mut ys: Vec<f64> = (s..f).map(|k| drawn(k).unwrap().y).collect();
+        let lam = strength(&xs, &ys, nv, 1.0);
+        if lam > 0.0 {
+            smooth_pair(&mut xs, &mut ys, lam);
+        }
+        let rest = (nv * variance_ratio(lam)).sqrt();
+        for k in 0..f - s {
+            let l = (xs[k] * xs[k] + ys[k] * ys[k]).sqrt();
+            if l - EDGE_SIGMAS * rest > best - EDGE_SIGMAS * best_noise {
+                best = l;
+                best_noise = rest;
+            }
+        }
+    }
+    if best <= 0.0 {
+        return None;
+    }
+    let v = (best - EDGE_SIGMAS * best_noise).max(0.0) / r;
+    Some((v, best_noise <= MAX_REL_NOISE * best))
 }
 
 /// The median over frames of the three-point estimates, each frame's candidates chosen against
 /// `bound`.
 pub fn triple_median(skeleton: &Skeleton, frames: &[FrameObs], bound: Option<f64>) -> Option<f64> {
+    triple_median_of(skeleton, frames.len(), |f, j| click(&frames[f], j), bound)
+}
+
+/// [`triple_median`] of the clicks `click(f, j)` (frame f of `nf`, joint j).
+pub(crate) fn triple_median_of(
+    skeleton: &Skeleton,
+    nf: usize,
+    click: impl Fn(usize, usize) -> Option<DVec2>,
+    bound: Option<f64>,
+) -> Option<f64> {
     let triples = skeleton.all_rigid_triples();
     let mut all = Vec::new();
-    for f in frames {
+    for f in 0..nf {
         let mut mine = Vec::new();
         for t in &triples {
             let seg = skeleton.joints[t[1]].segment;

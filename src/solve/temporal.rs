@@ -169,33 +169,16 @@ pub fn smoothed_tracks(
 ) -> Tracks {
     let nf = frames.len();
     let nj = skel.len();
-    let noise_var = 2.0 * noise_px * noise_px;
     let mut rel: Vec<Vec<Option<DVec2>>> = vec![vec![None; nf]; nj];
     let mut rel_lam = vec![0.0; nj];
     if nj == 0 {
         return Tracks { rel, lam: rel_lam };
     }
-    for f in 0..nf {
-        if click(&frames[f], 0).is_some() {
-            rel[0][f] = Some(DVec2::ZERO);
-        }
-    }
+    rel[0] = root_track(frames);
     let smooth_joint = |j: usize, track: &mut Vec<Option<DVec2>>| -> f64 {
-        let at = |f: usize| Some(click(&frames[f], j)? - click(&frames[f], 0)?);
-        let mut used = 0.0;
-        for (s, e) in runs(nf, |f| at(f).is_some()) {
-            let mut xs: Vec<f64> = (s..e).map(|f| at(f).unwrap().x).collect();
-            let mut ys: Vec<f64> = (s..e).map(|f| at(f).unwrap().y).collect();
-            let lam = strength(&xs, &ys, noise_var, gain);
-            if lam > 0.0 {
-                smooth_pair(&mut xs, &mut ys, lam);
-            }
-            used = lam;
-            for f in s..e {
-                track[f] = Some(DVec2::new(xs[f - s], ys[f - s]));
-            }
-        }
-        used
+        let (t, lam) = smoothed_track(frames, j, noise_px, gain);
+        *track = t;
+        lam
     };
     // Joints are independent: two threads share them when the shot is long enough to pay.
     let half = nj / 2 + 1;
@@ -221,6 +204,50 @@ pub fn smoothed_tracks(
     Tracks { rel, lam: rel_lam }
 }
 
+/// The root's track of [`smoothed_tracks`]: zero where it is clicked.
+pub(crate) fn root_track(frames: &[super::FrameObs]) -> Vec<Option<DVec2>> {
+    frames
+        .iter()
+        .map(|o| click(o, 0).map(|_| DVec2::ZERO))
+        .collect()
+}
+
+/// Joint `j`'s track of [`smoothed_tracks`] (not the root's), and the strength used.
+pub(crate) fn smoothed_track(
+    frames: &[super::FrameObs],
+    j: usize,
+    noise_px: f64,
+    gain: f64,
+) -> (Vec<Option<DVec2>>, f64) {
+    let nf = frames.len();
+    let noise_var = 2.0 * noise_px * noise_px;
+    let mut track = vec![None; nf];
+    let at = |f: usize| Some(click(&frames[f], j)? - click(&frames[f], 0)?);
+    let mut used = 0.0;
+    for (s, e) in runs(nf, |f| at(f).is_some()) {
+        let mut xs: Vec<f64> = (s..e).map(|f| at(f).unwrap().x).collect();
+        let mut ys: Vec<f64> = (s..e).map(|f| at(f).unwrap().y).collect();
+        let lam = strength(&xs, &ys, noise_var, gain);
+        if lam > 0.0 {
+            smooth_pair(&mut xs, &mut ys, lam);
+        }
+        used = lam;
+        for f in s..e {
+            track[f] = Some(DVec2::new(xs[f - s], ys[f - s]));
+        }
+    }
+    (track, used)
+}
+
+/// The noise left in a smoothed click (pixels, a typical value) of [`smoothed_frames`], from
+/// every joint's strength.
+pub(crate) fn smoothed_noise(noise_px: f64, lam: &[f64]) -> f64 {
+    let mut ratios: Vec<f64> = lam.iter().skip(1).map(|&l| variance_ratio(l)).collect();
+    ratios.sort_by(f64::total_cmp);
+    let typical = ratios.get(ratios.len() / 2).copied().unwrap_or(1.0);
+    noise_px * typical.sqrt()
+}
+
 /// The clicks with every joint's root-relative track smoothed (the root's own click kept), and
 /// the noise left in a smoothed click (pixels, a typical value).
 pub fn smoothed_frames(
@@ -239,10 +266,21 @@ pub fn smoothed_frames(
             };
         }
     }
-    let mut ratios: Vec<f64> = lam.iter().skip(1).map(|&l| variance_ratio(l)).collect();
-    ratios.sort_by(f64::total_cmp);
-    let typical = ratios.get(ratios.len() / 2).copied().unwrap_or(1.0);
-    (out, noise_px * typical.sqrt())
+    (out, smoothed_noise(noise_px, lam))
+}
+
+/// A click of [`smoothed_frames`] at frame `f` without building the frames: the root's as
+/// clicked (`track` None), another joint's from its smoothed root-relative `track`.
+pub(crate) fn smoothed_click(
+    frames: &[super::FrameObs],
+    f: usize,
+    track: Option<&[Option<DVec2>]>,
+) -> Option<DVec2> {
+    let root = click(&frames[f], 0);
+    match track {
+        None => root,
+        Some(t) => Some(root? + t[f]?).filter(|p| p.is_finite()),
+    }
 }
 
 /// Solves a shot over time. `params.noise_px <= 0` gives the per-frame answer with the inferred
