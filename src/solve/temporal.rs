@@ -135,10 +135,16 @@ pub fn variance_ratio(lambda: f64) -> f64 {
         return 1.0;
     }
     const N: usize = 128;
+    // The frequencies' 2 - 2 cos w, worked out once (the cosines cost more than the rest).
+    static C: OnceLock<[f64; N]> = OnceLock::new();
+    let cs = C.get_or_init(|| {
+        std::array::from_fn(|i| {
+            let w = std::f64::consts::PI * (i as f64 + 0.5) / N as f64;
+            2.0 - 2.0 * w.cos()
+        })
+    });
     let mut s = 0.0;
-    for i in 0..N {
-        let w = std::f64::consts::PI * (i as f64 + 0.5) / N as f64;
-        let c = 2.0 - 2.0 * w.cos();
+    for &c in cs {
         let h = 1.0 / (1.0 + lambda * c * c);
         s += h * h;
     }
