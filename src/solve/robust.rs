@@ -85,6 +85,9 @@ pub(crate) fn bone_bound(
     if r <= 0.0 {
         return None;
     }
+    // Each frame's drawing once.
+    let drawn: Vec<Option<DVec2>> = (0..nf).map(drawn).collect();
+    let drawn = |f: usize| drawn[f];
     let mut f = 0;
     let (mut best, mut best_noise) = (0.0f64, 0.0f64);
     while f < nf {

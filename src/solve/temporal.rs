@@ -97,16 +97,24 @@ fn runs(n: usize, ok: impl Fn(usize) -> bool) -> Vec<(usize, usize)> {
     out
 }
 
+/// Joint `j`'s clicks relative to the root's, per frame (where both are clicked).
+fn relative_track(frames: &[super::FrameObs], j: usize) -> Vec<Option<DVec2>> {
+    frames
+        .iter()
+        .map(|o| Some(click(o, j)? - click(o, 0)?))
+        .collect()
+}
+
 /// The click noise of a shot, pixels per coordinate, estimated from every joint's track relative
 /// to the root (the body's own travel, a jump, a fall, is not noise; the relative tracks of the
 /// trunk move slowly).
 pub fn shot_noise(skeleton: &Skeleton, frames: &[super::FrameObs]) -> f64 {
     let mut series: Vec<Vec<f64>> = Vec::new();
     for j in 1..skeleton.len() {
-        let at = |f: usize| Some(click(&frames[f], j)? - click(&frames[f], 0)?);
-        for (s, e) in runs(frames.len(), |f| at(f).is_some()) {
+        let at = relative_track(frames, j);
+        for (s, e) in runs(frames.len(), |f| at[f].is_some()) {
             if e - s >= 5 {
-                let pts: Vec<DVec2> = (s..e).map(|f| at(f).unwrap()).collect();
+                let pts: Vec<DVec2> = at[s..e].iter().flatten().copied().collect();
                 series.push(pts.iter().map(|p| p.x).collect());
                 series.push(pts.iter().map(|p| p.y).collect());
             }
@@ -228,11 +236,11 @@ pub(crate) fn smoothed_track(
     let nf = frames.len();
     let noise_var = 2.0 * noise_px * noise_px;
     let mut track = vec![None; nf];
-    let at = |f: usize| Some(click(&frames[f], j)? - click(&frames[f], 0)?);
+    let at = relative_track(frames, j);
     let mut used = 0.0;
-    for (s, e) in runs(nf, |f| at(f).is_some()) {
-        let mut xs: Vec<f64> = (s..e).map(|f| at(f).unwrap().x).collect();
-        let mut ys: Vec<f64> = (s..e).map(|f| at(f).unwrap().y).collect();
+    for (s, e) in runs(nf, |f| at[f].is_some()) {
+        let mut xs: Vec<f64> = at[s..e].iter().flatten().map(|p| p.x).collect();
+        let mut ys: Vec<f64> = at[s..e].iter().flatten().map(|p| p.y).collect();
         let lam = strength(&xs, &ys, noise_var, gain);
         if lam > 0.0 {
             smooth_pair(&mut xs, &mut ys, lam);
