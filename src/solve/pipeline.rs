@@ -60,12 +60,36 @@ pub fn solve_observations(
     times: &[f64],
     options: &SolveOptions,
 ) -> Option<Solved> {
-    let mut estimate = estimate_scales(skeleton, frames);
-    let exact_scales = estimate.scales(options.pixels_per_unit, &options.segment_scales)?;
-    let smoothing = match options.smoothing.filter(|s| s.is_finite() && *s >= 0.0) {
+    let user_smoothing = options.smoothing.filter(|s| s.is_finite() && *s >= 0.0);
+    let scales_and_fit = || {
+        let estimate = estimate_scales(skeleton, frames);
+        let exact = estimate.scales(options.pixels_per_unit, &options.segment_scales);
+        let fit = exact
+            .as_ref()
+            .filter(|_| user_smoothing.is_none())
+            .map(|s| misfit(skeleton, frames, s));
+        (estimate, exact, fit)
+    };
+    // The noise estimate needs no scale: on a long shot it is worked out beside them (in vain
+    // when the clicks turn out exact).
+    let ((mut estimate, exact_scales, fit), noise) =
+        if user_smoothing.is_none() && frames.len() * skeleton.len() >= 4000 {
+            std::thread::scope(|sc| {
+                let noise = sc.spawn(|| shot_noise(skeleton, frames));
+                let first = scales_and_fit();
+                let noise = noise
+                    .join()
+                    .unwrap_or_else(|e| std::panic::resume_unwind(e));
+                (first, Some(noise))
+            })
+        } else {
+            (scales_and_fit(), None)
+        };
+    let exact_scales = exact_scales?;
+    let smoothing = match user_smoothing {
         Some(s) => s,
         None => {
-            let (tri, excess) = misfit(skeleton, frames, &exact_scales);
+            let (tri, excess) = fit.unwrap_or_else(|| misfit(skeleton, frames, &exact_scales));
             let user = options.pixels_per_unit.is_some();
             let exact = match tri {
                 Some(t) => t < EXACT_MISFIT && (!user || excess < 1e-6),
@@ -74,7 +98,7 @@ pub fn solve_observations(
             if exact {
                 0.0
             } else {
-                let s = shot_noise(skeleton, frames);
+                let s = noise.unwrap_or_else(|| shot_noise(skeleton, frames));
                 if tri.is_none() && !user && s < NOISE_DEAD_ZONE_PX {
                     0.0
                 } else {
