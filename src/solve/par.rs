@@ -80,6 +80,27 @@ pub(crate) fn run_graph(deps: &[Vec<usize>], parallel: bool, task: impl Fn(usize
     }
 }
 
+/// `f(i)` for i in `0..n`, in order: the second half on another thread when `parallel`.
+pub(crate) fn map_halves<T: Send>(
+    n: usize,
+    parallel: bool,
+    f: impl Fn(usize) -> T + Sync,
+) -> Vec<T> {
+    if !parallel || n < 2 {
+        return (0..n).map(f).collect();
+    }
+    let half = n / 2;
+    std::thread::scope(|sc| {
+        let second = sc.spawn(|| (half..n).map(&f).collect::<Vec<T>>());
+        let mut out: Vec<T> = (0..half).map(&f).collect();
+        match second.join() {
+            Ok(v) => out.extend(v),
+            Err(e) => std::panic::resume_unwind(e),
+        }
+        out
+    })
+}
+
 /// The queue, whether or not a panicking worker held it (a panic never leaves it half updated:
 /// tasks run outside the lock).
 fn lock(queue: &Mutex<Queue>) -> MutexGuard<'_, Queue> {

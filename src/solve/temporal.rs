@@ -26,7 +26,7 @@ use glam::{DVec2, DVec3};
 
 use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
 use super::infer::{infer_signs_stacked, OrderWeights};
-use super::par::run_graph;
+use super::par::{map_halves, run_graph};
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair, smooth_series};
 use super::Depth;
@@ -325,31 +325,6 @@ pub fn solve_shot_with_tracks(
     } else {
         0.0
     };
-    let mut bits: Vec<Vec<Depth>> = (0..nf)
-        .map(|f| {
-            (0..nj)
-                .map(|j| {
-                    frames[f]
-                        .depth
-                        .get(j)
-                        .copied()
-                        .flatten()
-                        .unwrap_or_else(|| rest_bit(skel, j))
-                })
-                .collect()
-        })
-        .collect();
-    let proposed: Vec<Vec<bool>> = (0..nf)
-        .map(|f| {
-            (0..nj)
-                .map(|j| {
-                    skel.joints[j].parent.is_some()
-                        && frames[f].depth.get(j).copied().flatten().is_none()
-                })
-                .collect()
-        })
-        .collect();
-    let mut clamped: Vec<Vec<Clamp>> = vec![Vec::new(); nf];
     // The pieces, each waiting for what it reads: every bone's drawing; the near/far hints of
     // each sibling group, on its members' drawings; every bone, on its drawing, its group's
     // hints and its parent's depth (the joint term of the near/far cost).
@@ -362,12 +337,13 @@ pub fn solve_shot_with_tracks(
         .map(Piece::Drawing)
         .chain((0..groups.len()).map(Piece::Group))
         .chain((1..nj).map(Piece::Bone))
+        .chain((noise > 0.0).then_some(Piece::Root))
         .collect();
     let index = |piece: Piece| pieces.iter().position(|&q| q == piece);
     let deps: Vec<Vec<usize>> = pieces
         .iter()
         .map(|&piece| match piece {
-            Piece::Drawing(_) => Vec::new(),
+            Piece::Drawing(_) | Piece::Root => Vec::new(),
             Piece::Group(g) => sibling_members(skel, groups[g])
                 .into_iter()
                 .filter_map(|c| index(Piece::Drawing(c)))
@@ -386,6 +362,7 @@ pub fn solve_shot_with_tracks(
     let hints: Vec<OnceLock<Vec<Vec<Option<Depth>>>>> =
         groups.iter().map(|_| OnceLock::new()).collect();
     let outs: Vec<OnceLock<BoneOut>> = (0..nj).map(|_| OnceLock::new()).collect();
+    let root = OnceLock::new();
     let zeros = vec![0.0; nf];
     let no_hint = vec![None; nf];
     // Two threads when the shot is long enough to pay.
@@ -412,64 +389,59 @@ pub fn solve_shot_with_tracks(
             let o = solve_bone(input, params, tracks, j, parent_z, hint, drawing);
             let _ = outs[j].set(o);
         }
-    });
-    let results = outs
-        .into_iter()
-        .enumerate()
-        .filter_map(|(j, o)| Some((j, o.into_inner()?)));
-    let mut bone: Vec<Vec<Option<DVec3>>> = vec![vec![None; nj]; nf];
-    for (j, o) in results {
-        for f in 0..nf {
-            bone[f][j] = o.bone[f];
-            if let Some(b) = o.bits[f] {
-                bits[f][j] = b;
-            }
+        Piece::Root => {
+            let _ = root.set(root_positions(input, params, noise));
         }
-        for (f, c) in o.clamps {
-            clamped[f].push(c);
+    });
+    let outs: Vec<Option<BoneOut>> = outs.into_iter().map(OnceLock::into_inner).collect();
+    let root = root.into_inner().unwrap_or_default();
+    let mut clamped: Vec<Vec<Clamp>> = vec![Vec::new(); nf];
+    for o in outs.iter().flatten() {
+        for (f, c) in &o.clamps {
+            clamped[*f].push(c.clone());
         }
     }
     for c in &mut clamped {
         c.sort_by_key(|c| c.joint);
     }
-    let poses: Vec<FramePose> = if noise <= 0.0 {
-        (0..nf)
-            .map(|f| solve_frame(skel, &frames[f], &bits[f], input.scales_at(f), 0.0))
-            .collect()
-    } else {
-        // The root track is smoothed like the bones (its own noise only).
-        let mut root: Vec<Option<DVec3>> = vec![None; nf];
-        for (s, e) in runs(nf, |f| click(&frames[f], 0).is_some()) {
-            let mut xs: Vec<f64> = (s..e).map(|f| click(&frames[f], 0).unwrap().x).collect();
-            let mut ys: Vec<f64> = (s..e).map(|f| click(&frames[f], 0).unwrap().y).collect();
-            let lam = strength(&xs, &ys, noise * noise, params.xy_gain);
-            if lam > 0.0 {
-                smooth_pair(&mut xs, &mut ys, lam);
-            }
-            for f in s..e {
-                let ppu = input.scales_at(f).pixels_per_unit;
-                if ppu.is_finite() && ppu > 0.0 {
-                    let q = pixel_delta_to_plane(DVec2::new(xs[f - s], ys[f - s]), ppu);
-                    root[f] = Some(DVec3::new(q.x, q.y, 0.0));
-                }
-            }
-        }
-        (0..nf)
-            .map(|f| {
-                let mut pose = FramePose::absent(nj);
-                pose.joints[0] = root[f];
-                #[allow(clippy::needless_range_loop)]
-                for j in 1..nj {
-                    let par = skel.joints[j].parent.unwrap_or(0);
-                    if let (Some(pp), Some(b)) = (pose.joints[par], bone[f][j]) {
-                        pose.joints[j] = Some(pp + b);
-                    }
-                }
-                pose.clamped = std::mem::take(&mut clamped[f]);
-                pose
+    // Frame by frame: the bits (the user's, else the solve's, else the rest pose's side),
+    // which of them the program chose, and the pose.
+    let frame = |f: usize| -> (FramePose, Vec<Depth>, Vec<bool>) {
+        let user = |j: usize| frames[f].depth.get(j).copied().flatten();
+        let bits: Vec<Depth> = (0..nj)
+            .map(|j| {
+                let solved = outs[j].as_ref().and_then(|o| o.bits[f]);
+                solved.or(user(j)).unwrap_or_else(|| rest_bit(skel, j))
             })
-            .collect()
+            .collect();
+        let proposed = (0..nj)
+            .map(|j| skel.joints[j].parent.is_some() && user(j).is_none())
+            .collect();
+        let pose = if noise <= 0.0 {
+            solve_frame(skel, &frames[f], &bits, input.scales_at(f), 0.0)
+        } else {
+            let mut pose = FramePose::absent(nj);
+            pose.joints[0] = root[f];
+            for j in 1..nj {
+                let par = skel.joints[j].parent.unwrap_or(0);
+                let bone = outs[j].as_ref().and_then(|o| o.bone[f]);
+                if let (Some(pp), Some(b)) = (pose.joints[par], bone) {
+                    pose.joints[j] = Some(pp + b);
+                }
+            }
+            pose.clamped = clamped[f].clone();
+            pose
+        };
+        (pose, bits, proposed)
     };
+    let mut poses = Vec::with_capacity(nf);
+    let mut bits = Vec::with_capacity(nf);
+    let mut proposed = Vec::with_capacity(nf);
+    for (pose, b, p) in map_halves(nf, nf * nj >= 4000, frame) {
+        poses.push(pose);
+        bits.push(b);
+        proposed.push(p);
+    }
     finish(input, poses, bits, proposed)
 }
 
@@ -482,12 +454,36 @@ struct BoneOut {
 }
 
 /// A piece of [`solve_shot_with_tracks`]: a bone's drawing (by its end joint), a sibling group's
-/// hints (by its index), a bone's solve.
+/// hints (by its index), a bone's solve, the root's track.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Piece {
     Drawing(usize),
     Group(usize),
     Bone(usize),
+    Root,
+}
+
+/// The root's track, smoothed like the bones (its own noise only), in the picture plane.
+fn root_positions(input: &ShotInput, params: &TemporalParams, noise: f64) -> Vec<Option<DVec3>> {
+    let frames = input.frames;
+    let nf = frames.len();
+    let mut root: Vec<Option<DVec3>> = vec![None; nf];
+    for (s, e) in runs(nf, |f| click(&frames[f], 0).is_some()) {
+        let mut xs: Vec<f64> = (s..e).map(|f| click(&frames[f], 0).unwrap().x).collect();
+        let mut ys: Vec<f64> = (s..e).map(|f| click(&frames[f], 0).unwrap().y).collect();
+        let lam = strength(&xs, &ys, noise * noise, params.xy_gain);
+        if lam > 0.0 {
+            smooth_pair(&mut xs, &mut ys, lam);
+        }
+        for f in s..e {
+            let ppu = input.scales_at(f).pixels_per_unit;
+            if ppu.is_finite() && ppu > 0.0 {
+                let q = pixel_delta_to_plane(DVec2::new(xs[f - s], ys[f - s]), ppu);
+                root[f] = Some(DVec3::new(q.x, q.y, 0.0));
+            }
+        }
+    }
+    root
 }
 
 /// The result of a piece another one waits for.
