@@ -4,7 +4,7 @@
 //! when one half holds the longer chain. Every piece's result depends on its inputs only, never
 //! on which thread ran it or when: the answer is the same on one thread or two.
 
-use std::sync::{Condvar, Mutex, MutexGuard, PoisonError};
+use std::sync::{Condvar, Mutex, MutexGuard, OnceLock, PoisonError};
 
 /// What the workers share.
 struct Queue {
@@ -80,25 +80,25 @@ pub(crate) fn run_graph(deps: &[Vec<usize>], parallel: bool, task: impl Fn(usize
     }
 }
 
-/// `f(i)` for i in `0..n`, in order: the second half on another thread when `parallel`.
-pub(crate) fn map_halves<T: Send>(
+/// `f(i)` for i in `0..n`, in order; on two threads when `parallel`, in chunks handed out as
+/// the threads come for them (a thread slow to start, on a busy machine, takes fewer).
+pub(crate) fn map_chunks<T: Send + Sync>(
     n: usize,
     parallel: bool,
     f: impl Fn(usize) -> T + Sync,
 ) -> Vec<T> {
-    if !parallel || n < 2 {
+    const CHUNK: usize = 64;
+    if !parallel || n <= CHUNK {
         return (0..n).map(f).collect();
     }
-    let half = n / 2;
-    std::thread::scope(|sc| {
-        let second = sc.spawn(|| (half..n).map(&f).collect::<Vec<T>>());
-        let mut out: Vec<T> = (0..half).map(&f).collect();
-        match second.join() {
-            Ok(v) => out.extend(v),
-            Err(e) => std::panic::resume_unwind(e),
-        }
-        out
-    })
+    let chunks = n.div_ceil(CHUNK);
+    let out: Vec<OnceLock<Vec<T>>> = (0..chunks).map(|_| OnceLock::new()).collect();
+    run_graph(&vec![Vec::new(); chunks], true, |c| {
+        let _ = out[c].set((c * CHUNK..n.min((c + 1) * CHUNK)).map(&f).collect());
+    });
+    out.into_iter()
+        .flat_map(|c| c.into_inner().unwrap_or_default())
+        .collect()
 }
 
 /// The queue, whether or not a panicking worker held it (a panic never leaves it half updated:

@@ -72,19 +72,21 @@ pub fn solve_observations(
     };
     // The noise estimate needs no scale: on a long shot it is worked out beside them (in vain
     // when the clicks turn out exact).
-    let ((mut estimate, exact_scales, fit), noise) =
-        if user_smoothing.is_none() && frames.len() * skeleton.len() >= 4000 {
-            std::thread::scope(|sc| {
-                let noise = sc.spawn(|| shot_noise(skeleton, frames));
-                let first = scales_and_fit();
-                let noise = noise
-                    .join()
-                    .unwrap_or_else(|e| std::panic::resume_unwind(e));
-                (first, Some(noise))
-            })
-        } else {
-            (scales_and_fit(), None)
-        };
+    let ((mut estimate, exact_scales, fit), noise) = if user_smoothing.is_none() {
+        let (first, noise) = (OnceLock::new(), OnceLock::new());
+        let parallel = frames.len() * skeleton.len() >= 4000;
+        run_graph(&[vec![], vec![]], parallel, |t| {
+            if t == 0 {
+                let _ = first.set(scales_and_fit());
+            } else {
+                let _ = noise.set(shot_noise(skeleton, frames));
+            }
+        });
+        let first = first.into_inner().unwrap_or_else(scales_and_fit);
+        (first, noise.into_inner())
+    } else {
+        (scales_and_fit(), None)
+    };
     let exact_scales = exact_scales?;
     let smoothing = match user_smoothing {
         Some(s) => s,

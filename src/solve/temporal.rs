@@ -26,7 +26,7 @@ use glam::{DVec2, DVec3};
 
 use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
 use super::infer::{infer_signs_stacked, OrderWeights};
-use super::par::{map_halves, run_graph};
+use super::par::{map_chunks, run_graph};
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair, smooth_series};
 use super::Depth;
@@ -437,7 +437,7 @@ pub fn solve_shot_with_tracks(
     let mut poses = Vec::with_capacity(nf);
     let mut bits = Vec::with_capacity(nf);
     let mut proposed = Vec::with_capacity(nf);
-    for (pose, b, p) in map_halves(nf, nf * nj >= 4000, frame) {
+    for (pose, b, p) in map_chunks(nf, nf * nj >= 4000, frame) {
         poses.push(pose);
         bits.push(b);
         proposed.push(p);
