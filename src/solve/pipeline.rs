@@ -111,8 +111,11 @@ pub fn solve_observations(
     };
     let params = TemporalParams::new(smoothing);
     let (tracks, scales) = if smoothing > 0.0 {
-        let (tracks, per_bone, scale_tracks) =
-            smoothed(skeleton, frames, smoothing, params.xy_gain);
+        let Smoothed {
+            tracks,
+            per_bone,
+            scale_tracks,
+        } = smoothed(skeleton, frames, smoothing, params.xy_gain);
         let smooth = |f: usize, j: usize| {
             smoothed_click(frames, f, (j > 0).then(|| scale_tracks[j].as_slice()))
         };
@@ -171,17 +174,22 @@ enum Piece {
     Bound(usize),
 }
 
-/// The solve's tracks ([`smoothed_tracks`] with gain `xy_gain`), the per-bone scale bounds
-/// ([`bone_bounds`] on [`smoothed_frames`] with [`SCALE_XY_GAIN`]) and the scale estimate's
-/// tracks (per joint, the root's empty), without building the smoothed frames; every joint's
-/// tracks and every bone's bound are pieces shared by two threads when the shot is long enough
-/// to pay (a bound waits for the tracks of its bone's ends and the noise they leave).
-fn smoothed(
-    skeleton: &Skeleton,
-    frames: &[FrameObs],
-    noise_px: f64,
-    xy_gain: f64,
-) -> (Tracks, Vec<Option<(f64, bool)>>, Vec<Vec<Option<DVec2>>>) {
+/// What [`smoothed`] gives.
+struct Smoothed {
+    /// The solve's tracks ([`smoothed_tracks`] with its gain).
+    tracks: Tracks,
+    /// Per joint, the bound of [`super::robust::bone_bounds`] on
+    /// [`super::temporal::smoothed_frames`] with [`SCALE_XY_GAIN`].
+    per_bone: Vec<Option<(f64, bool)>>,
+    /// Per joint, the scale estimate's tracks (the root's empty).
+    scale_tracks: Vec<Vec<Option<DVec2>>>,
+}
+
+/// The solve's tracks and the scale estimate's, and the bones' bounds, without building the
+/// smoothed frames: every joint's tracks and every bone's bound are pieces shared by two
+/// threads when the shot is long enough to pay (a bound waits for the noise the scale
+/// estimate's tracks leave, so for all of them).
+fn smoothed(skeleton: &Skeleton, frames: &[FrameObs], noise_px: f64, xy_gain: f64) -> Smoothed {
     let nj = skeleton.len();
     let parent = |j: usize| skeleton.joints[j].parent;
     let pieces: Vec<Piece> = (1..nj)
@@ -251,7 +259,11 @@ fn smoothed(
         .into_iter()
         .map(|b| b.into_inner().flatten())
         .collect();
-    (Tracks { rel, lam }, per_bone, owned(scale_track).0)
+    Smoothed {
+        tracks: Tracks { rel, lam },
+        per_bone,
+        scale_tracks: owned(scale_track).0,
+    }
 }
 
 /// A track another piece waits for.

@@ -398,7 +398,7 @@ pub fn solve_shot_with_tracks(
     let mut clamped: Vec<Vec<Clamp>> = vec![Vec::new(); nf];
     for o in outs.iter().flatten() {
         for (f, c) in &o.clamps {
-            clamped[*f].push(c.clone());
+            clamped[*f].push(*c);
         }
     }
     for c in &mut clamped {
@@ -422,9 +422,9 @@ pub fn solve_shot_with_tracks(
         } else {
             let mut pose = FramePose::absent(nj);
             pose.joints[0] = root[f];
-            for j in 1..nj {
+            for (j, o) in outs.iter().enumerate().skip(1) {
                 let par = skel.joints[j].parent.unwrap_or(0);
-                let bone = outs[j].as_ref().and_then(|o| o.bone[f]);
+                let bone = o.as_ref().and_then(|o| o.bone[f]);
                 if let (Some(pp), Some(b)) = (pose.joints[par], bone) {
                     pose.joints[j] = Some(pp + b);
                 }
