@@ -20,10 +20,13 @@
 //! Strength 0 (no noise) is the paper's per-frame answer with the inferred bits
 //! ([`super::solve_frame`]).
 
+use std::sync::OnceLock;
+
 use glam::{DMat3, DVec2, DVec3};
 
 use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
 use super::infer::{infer_signs_stacked, OrderWeights};
+use super::par::{map_chunks, run_graph};
 use super::prior::{
     frame_rotation, front_cost, hinge_costs, hinges, pair_misfit, rest_dir, rest_frames,
     rigid_pair, Hinge,
@@ -98,16 +101,24 @@ fn runs(n: usize, ok: impl Fn(usize) -> bool) -> Vec<(usize, usize)> {
     out
 }
 
+/// Joint `j`'s clicks relative to the root's, per frame (where both are clicked).
+fn relative_track(frames: &[super::FrameObs], j: usize) -> Vec<Option<DVec2>> {
+    frames
+        .iter()
+        .map(|o| Some(click(o, j)? - click(o, 0)?))
+        .collect()
+}
+
 /// The click noise of a shot, pixels per coordinate, estimated from every joint's track relative
 /// to the root (the body's own travel, a jump, a fall, is not noise; the relative tracks of the
 /// trunk move slowly).
 pub fn shot_noise(skeleton: &Skeleton, frames: &[super::FrameObs]) -> f64 {
     let mut series: Vec<Vec<f64>> = Vec::new();
     for j in 1..skeleton.len() {
-        let at = |f: usize| Some(click(&frames[f], j)? - click(&frames[f], 0)?);
-        for (s, e) in runs(frames.len(), |f| at(f).is_some()) {
+        let at = relative_track(frames, j);
+        for (s, e) in runs(frames.len(), |f| at[f].is_some()) {
             if e - s >= 5 {
-                let pts: Vec<DVec2> = (s..e).map(|f| at(f).unwrap()).collect();
+                let pts: Vec<DVec2> = at[s..e].iter().flatten().copied().collect();
                 series.push(pts.iter().map(|p| p.x).collect());
                 series.push(pts.iter().map(|p| p.y).collect());
             }
@@ -136,10 +147,16 @@ pub fn variance_ratio(lambda: f64) -> f64 {
         return 1.0;
     }
     const N: usize = 128;
+    // The frequencies' 2 - 2 cos w, worked out once (the cosines cost more than the rest).
+    static C: OnceLock<[f64; N]> = OnceLock::new();
+    let cs = C.get_or_init(|| {
+        std::array::from_fn(|i| {
+            let w = std::f64::consts::PI * (i as f64 + 0.5) / N as f64;
+            2.0 - 2.0 * w.cos()
+        })
+    });
     let mut s = 0.0;
-    for i in 0..N {
-        let w = std::f64::consts::PI * (i as f64 + 0.5) / N as f64;
-        let c = 2.0 - 2.0 * w.cos();
+    for &c in cs {
         let h = 1.0 / (1.0 + lambda * c * c);
         s += h * h;
     }
@@ -170,33 +187,16 @@ pub fn smoothed_tracks(
 ) -> Tracks {
     let nf = frames.len();
     let nj = skel.len();
-    let noise_var = 2.0 * noise_px * noise_px;
     let mut rel: Vec<Vec<Option<DVec2>>> = vec![vec![None; nf]; nj];
     let mut rel_lam = vec![0.0; nj];
     if nj == 0 {
         return Tracks { rel, lam: rel_lam };
     }
-    for f in 0..nf {
-        if click(&frames[f], 0).is_some() {
-            rel[0][f] = Some(DVec2::ZERO);
-        }
-    }
+    rel[0] = root_track(frames);
     let smooth_joint = |j: usize, track: &mut Vec<Option<DVec2>>| -> f64 {
-        let at = |f: usize| Some(click(&frames[f], j)? - click(&frames[f], 0)?);
-        let mut used = 0.0;
-        for (s, e) in runs(nf, |f| at(f).is_some()) {
-            let mut xs: Vec<f64> = (s..e).map(|f| at(f).unwrap().x).collect();
-            let mut ys: Vec<f64> = (s..e).map(|f| at(f).unwrap().y).collect();
-            let lam = strength(&xs, &ys, noise_var, gain);
-            if lam > 0.0 {
-                smooth_pair(&mut xs, &mut ys, lam);
-            }
-            used = lam;
-            for f in s..e {
-                track[f] = Some(DVec2::new(xs[f - s], ys[f - s]));
-            }
-        }
-        used
+        let (t, lam) = smoothed_track(frames, j, noise_px, gain);
+        *track = t;
+        lam
     };
     // Joints are independent: two threads share them when the shot is long enough to pay.
     let half = nj / 2 + 1;
@@ -222,6 +222,50 @@ pub fn smoothed_tracks(
     Tracks { rel, lam: rel_lam }
 }
 
+/// The root's track of [`smoothed_tracks`]: zero where it is clicked.
+pub(crate) fn root_track(frames: &[super::FrameObs]) -> Vec<Option<DVec2>> {
+    frames
+        .iter()
+        .map(|o| click(o, 0).map(|_| DVec2::ZERO))
+        .collect()
+}
+
+/// Joint `j`'s track of [`smoothed_tracks`] (not the root's), and the strength used.
+pub(crate) fn smoothed_track(
+    frames: &[super::FrameObs],
+    j: usize,
+    noise_px: f64,
+    gain: f64,
+) -> (Vec<Option<DVec2>>, f64) {
+    let nf = frames.len();
+    let noise_var = 2.0 * noise_px * noise_px;
+    let mut track = vec![None; nf];
+    let at = relative_track(frames, j);
+    let mut used = 0.0;
+    for (s, e) in runs(nf, |f| at[f].is_some()) {
+        let mut xs: Vec<f64> = at[s..e].iter().flatten().map(|p| p.x).collect();
+        let mut ys: Vec<f64> = at[s..e].iter().flatten().map(|p| p.y).collect();
+        let lam = strength(&xs, &ys, noise_var, gain);
+        if lam > 0.0 {
+            smooth_pair(&mut xs, &mut ys, lam);
+        }
+        used = lam;
+        for f in s..e {
+            track[f] = Some(DVec2::new(xs[f - s], ys[f - s]));
+        }
+    }
+    (track, used)
+}
+
+/// The noise left in a smoothed click (pixels, a typical value) of [`smoothed_frames`], from
+/// every joint's strength.
+pub(crate) fn smoothed_noise(noise_px: f64, lam: &[f64]) -> f64 {
+    let mut ratios: Vec<f64> = lam.iter().skip(1).map(|&l| variance_ratio(l)).collect();
+    ratios.sort_by(f64::total_cmp);
+    let typical = ratios.get(ratios.len() / 2).copied().unwrap_or(1.0);
+    noise_px * typical.sqrt()
+}
+
 /// The clicks with every joint's root-relative track smoothed (the root's own click kept), and
 /// the noise left in a smoothed click (pixels, a typical value).
 pub fn smoothed_frames(
@@ -240,10 +284,21 @@ pub fn smoothed_frames(
             };
         }
     }
-    let mut ratios: Vec<f64> = lam.iter().skip(1).map(|&l| variance_ratio(l)).collect();
-    ratios.sort_by(f64::total_cmp);
-    let typical = ratios.get(ratios.len() / 2).copied().unwrap_or(1.0);
-    (out, noise_px * typical.sqrt())
+    (out, smoothed_noise(noise_px, lam))
+}
+
+/// A click of [`smoothed_frames`] at frame `f` without building the frames: the root's as
+/// clicked (`track` None), another joint's from its smoothed root-relative `track`.
+pub(crate) fn smoothed_click(
+    frames: &[super::FrameObs],
+    f: usize,
+    track: Option<&[Option<DVec2>]>,
+) -> Option<DVec2> {
+    let root = click(&frames[f], 0);
+    match track {
+        None => root,
+        Some(t) => Some(root? + t[f]?).filter(|p| p.is_finite()),
+    }
 }
 
 /// Solves a shot over time. `params.noise_px <= 0` gives the per-frame answer with the inferred
@@ -274,76 +329,114 @@ pub fn solve_shot_with_tracks(
     } else {
         0.0
     };
-    let mut bits: Vec<Vec<Depth>> = (0..nf)
-        .map(|f| {
-            (0..nj)
-                .map(|j| {
-                    frames[f]
-                        .depth
-                        .get(j)
-                        .copied()
-                        .flatten()
-                        .unwrap_or_else(|| rest_bit(skel, j))
-                })
-                .collect()
-        })
+    // The pieces, each waiting for what it reads: every bone's drawing; the near/far hints of
+    // each sibling group, on its members' drawings; the body frames, on their group's hints;
+    // every bone, on its drawing, its group's hints, the body frames its priors read and its
+    // parent (the joint term of the near/far cost, the upper bone of a hinge).
+    let parent = |j: usize| skel.joints[j].parent.unwrap_or(0);
+    let groups: Vec<usize> = (0..nj)
+        .filter(|&p| sibling_members(skel, p).len() >= 2)
         .collect();
-    let proposed: Vec<Vec<bool>> = (0..nf)
-        .map(|f| {
-            (0..nj)
-                .map(|j| {
-                    skel.joints[j].parent.is_some()
-                        && frames[f].depth.get(j).copied().flatten().is_none()
-                })
-                .collect()
-        })
-        .collect();
-    let mut clamped: Vec<Vec<Clamp>> = vec![Vec::new(); nf];
-    // Bones are independent but for the joint term of the near/far cost, which needs the parent's
-    // depth: the subtrees under the root's children go to two threads.
-    let kids: Vec<usize> = skel.children(0).collect();
-    let mut group = vec![0usize; nj];
-    let mut sizes = [0usize; 2];
-    let mut subtree: Vec<(usize, usize)> = kids
-        .iter()
-        .map(|&k| (k, (0..nj).filter(|&j| skel.is_descendant(j, k)).count()))
-        .collect();
-    subtree.sort_by_key(|t| std::cmp::Reverse(t.1));
-    for (k, size) in subtree {
-        let g = if sizes[0] <= sizes[1] { 0 } else { 1 };
-        sizes[g] += size;
-        for (j, slot) in group.iter_mut().enumerate() {
-            if skel.is_descendant(j, k) {
-                *slot = g;
-            }
+    // The group a bone is a member of (its parent's, or through zero-length joints an ancestor's).
+    let mut group_of: Vec<Option<usize>> = vec![None; nj];
+    for (g, &p) in groups.iter().enumerate() {
+        for c in sibling_members(skel, p) {
+            group_of[c] = Some(g);
         }
     }
-    let zeros = vec![0.0; nf];
-    let hints = sibling_hints(input, tracks);
     let hinges = hinges(skel);
-    let body = BodyFrames::new(input, tracks, &hints, noise);
-    let run_group = |g: usize| -> Vec<(usize, BoneOut)> {
-        let mut done: Vec<(usize, BoneOut)> = Vec::new();
-        for (j, &gj) in group.iter().enumerate().skip(1) {
-            if gj != g {
-                continue;
+    let body = BodyFrames::new(skel, &groups);
+    // The body frames each bone's priors may read.
+    let frames_read = |j: usize| -> Vec<usize> {
+        let mut v = rest_frames(skel, j);
+        for h in hinges.iter().filter(|h| h.lower == j || h.joint == j) {
+            v.extend(&h.frames);
+        }
+        v
+    };
+    let pieces: Vec<Piece> = (1..nj)
+        .map(Piece::Drawing)
+        .chain((0..groups.len()).map(Piece::Group))
+        .chain((0..body.joints.len()).map(Piece::Frame))
+        .chain((1..nj).map(Piece::Bone))
+        .chain((noise > 0.0).then_some(Piece::Root))
+        .collect();
+    let index = |piece: Piece| pieces.iter().position(|&q| q == piece);
+    let deps: Vec<Vec<usize>> = pieces
+        .iter()
+        .map(|&piece| match piece {
+            Piece::Drawing(_) | Piece::Root => Vec::new(),
+            Piece::Group(g) => sibling_members(skel, groups[g])
+                .into_iter()
+                .filter_map(|c| index(Piece::Drawing(c)))
+                .collect(),
+            Piece::Frame(k) => {
+                let (a, b) = body.pairs[k];
+                [
+                    index(Piece::Group(body.groups[k])),
+                    index(Piece::Drawing(a)),
+                    index(Piece::Drawing(b)),
+                ]
+                .into_iter()
+                .flatten()
+                .collect()
             }
-            let p = skel.joints[j].parent.unwrap_or(0);
+            Piece::Bone(j) => [
+                index(Piece::Drawing(j)),
+                group_of[j].and_then(|g| index(Piece::Group(g))),
+                index(Piece::Bone(parent(j))),
+            ]
+            .into_iter()
+            .flatten()
+            .chain(
+                frames_read(j)
+                    .into_iter()
+                    .filter_map(|a| body.index(a))
+                    .filter_map(|k| index(Piece::Frame(k))),
+            )
+            .collect(),
+        })
+        .collect();
+    let drawings: Vec<OnceLock<Drawing>> = (0..nj).map(|_| OnceLock::new()).collect();
+    let hints: Vec<OnceLock<Vec<Vec<Option<Depth>>>>> =
+        groups.iter().map(|_| OnceLock::new()).collect();
+    let outs: Vec<OnceLock<BoneOut>> = (0..nj).map(|_| OnceLock::new()).collect();
+    let root = OnceLock::new();
+    let zeros = vec![0.0; nf];
+    let no_hint = vec![None; nf];
+    // Two threads when the shot is long enough to pay.
+    run_graph(&deps, nf * nj >= 4000, |t| match pieces[t] {
+        Piece::Drawing(j) => {
+            let _ = drawings[j].set(bone_drawings(input, tracks, j, parent(j)));
+        }
+        Piece::Group(g) => {
+            let all: Vec<&[Option<(DVec2, DVec2)>]> = drawings
+                .iter()
+                .map(|d| d.get().map_or(&[][..], Vec::as_slice))
+                .collect();
+            let _ = hints[g].set(sibling_hints(input, &all, [groups[g]]));
+        }
+        Piece::Frame(k) => {
+            let group_hints = finished(&hints[body.groups[k]]);
+            let drawn = |c: usize| finished(&drawings[c]).as_slice();
+            body.work_out(k, input, tracks, group_hints, drawn, noise);
+        }
+        Piece::Bone(j) => {
+            let p = parent(j);
+            let hint = group_of[j].map_or(&no_hint, |g| &finished(&hints[g])[j]);
             let parent_z = if p == 0 {
                 &zeros
             } else {
-                match done.iter().find(|(k, _)| *k == p) {
-                    Some((_, o)) => &o.zrel,
-                    None => &zeros,
-                }
+                &finished(&outs[p]).zrel
             };
-            let solved = |k: usize| done.iter().find(|(b, _)| *b == k).map(|(_, o)| &o.bone[..]);
+            let drawing = finished(&drawings[j]);
+            let solved = |k: usize| finished(&outs[k]).bone.as_slice();
             let priors = BonePriors {
                 // A hinge on this bone, with the upper bone as solved and the body's turn.
                 hinge: hinges.iter().find(|h| h.lower == j).and_then(|h| {
                     Some(HingeInput {
                         hinge: h,
-                        upper: solved(h.joint)?,
+                        upper: solved(h.joint),
                         rot: body.first_of(&h.frames)?,
                     })
                 }),
@@ -353,80 +446,62 @@ pub fn solve_shot_with_tracks(
                     .and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
                 rest: body.first_of(&rest_frames(skel, j)),
             };
-            let o = solve_bone(input, params, tracks, j, p, parent_z, &hints[j], &priors);
-            done.push((j, o));
+            let o = solve_bone(input, params, tracks, j, parent_z, hint, drawing, &priors);
+            let _ = outs[j].set(o);
         }
-        done
-    };
-    let results: Vec<(usize, BoneOut)> = if nf * nj >= 4000 {
-        std::thread::scope(|sc| {
-            let other = sc.spawn(|| run_group(1));
-            let mut a = run_group(0);
-            a.extend(
-                other
-                    .join()
-                    .unwrap_or_else(|e| std::panic::resume_unwind(e)),
-            );
-            a
-        })
-    } else {
-        let mut a = run_group(0);
-        a.extend(run_group(1));
-        a
-    };
-    let mut bone: Vec<Vec<Option<DVec3>>> = vec![vec![None; nj]; nf];
-    for (j, o) in results {
-        for f in 0..nf {
-            bone[f][j] = o.bone[f];
-            if let Some(b) = o.bits[f] {
-                bits[f][j] = b;
-            }
+        Piece::Root => {
+            let _ = root.set(root_positions(input, params, noise));
         }
-        for (f, c) in o.clamps {
-            clamped[f].push(c);
+    });
+    let outs: Vec<Option<BoneOut>> = outs.into_iter().map(OnceLock::into_inner).collect();
+    let root = root.into_inner().unwrap_or_default();
+    let mut clamped: Vec<Vec<Clamp>> = vec![Vec::new(); nf];
+    for o in outs.iter().flatten() {
+        for (f, c) in &o.clamps {
+            clamped[*f].push(*c);
         }
     }
     for c in &mut clamped {
         c.sort_by_key(|c| c.joint);
     }
-    let poses: Vec<FramePose> = if noise <= 0.0 {
-        (0..nf)
-            .map(|f| solve_frame(skel, &frames[f], &bits[f], input.scales_at(f), 0.0))
-            .collect()
-    } else {
-        // The root track is smoothed like the bones (its own noise only).
-        let mut root: Vec<Option<DVec3>> = vec![None; nf];
-        for (s, e) in runs(nf, |f| click(&frames[f], 0).is_some()) {
-            let mut xs: Vec<f64> = (s..e).map(|f| click(&frames[f], 0).unwrap().x).collect();
-            let mut ys: Vec<f64> = (s..e).map(|f| click(&frames[f], 0).unwrap().y).collect();
-            let lam = strength(&xs, &ys, noise * noise, params.xy_gain);
-            if lam > 0.0 {
-                smooth_pair(&mut xs, &mut ys, lam);
-            }
-            for f in s..e {
-                let ppu = input.scales_at(f).pixels_per_unit;
-                if ppu.is_finite() && ppu > 0.0 {
-                    let q = pixel_delta_to_plane(DVec2::new(xs[f - s], ys[f - s]), ppu);
-                    root[f] = Some(DVec3::new(q.x, q.y, 0.0));
-                }
-            }
-        }
-        (0..nf)
-            .map(|f| {
-                let mut pose = FramePose::absent(nj);
-                pose.joints[0] = root[f];
-                #[allow(clippy::needless_range_loop)]
-                for j in 1..nj {
-                    let par = skel.joints[j].parent.unwrap_or(0);
-                    if let (Some(pp), Some(b)) = (pose.joints[par], bone[f][j]) {
-                        pose.joints[j] = Some(pp + b);
-                    }
-                }
-                pose.clamped = std::mem::take(&mut clamped[f]);
-                pose
+    // Frame by frame: the bits (the user's, else the solve's, else the rest pose's side),
+    // which of them the program chose, and the pose.
+    let frame = |f: usize| -> (FramePose, Vec<Depth>, Vec<bool>) {
+        let user = |j: usize| frames[f].depth.get(j).copied().flatten();
+        let bits: Vec<Depth> = (0..nj)
+            .map(|j| {
+                let solved = outs[j].as_ref().and_then(|o| o.bits[f]);
+                solved.or(user(j)).unwrap_or_else(|| rest_bit(skel, j))
             })
-            .collect()
+            .collect();
+        let proposed = (0..nj)
+            .map(|j| skel.joints[j].parent.is_some() && user(j).is_none())
+            .collect();
+        let pose = if noise <= 0.0 {
+            solve_frame(skel, &frames[f], &bits, input.scales_at(f), 0.0)
+        } else {
+            let mut pose = FramePose::absent(nj);
+            pose.joints[0] = root[f];
+            for (j, o) in outs.iter().enumerate().skip(1) {
+                let par = skel.joints[j].parent.unwrap_or(0);
+                let bone = o.as_ref().and_then(|o| o.bone[f]);
+                if let (Some(pp), Some(b)) = (pose.joints[par], bone) {
+                    pose.joints[j] = Some(pp + b);
+                }
+            }
+            pose.clamped = clamped[f].clone();
+            pose
+        };
+        (pose, bits, proposed)
     };
+    let mut poses = Vec::with_capacity(nf);
+    let mut bits = Vec::with_capacity(nf);
+    let mut proposed = Vec::with_capacity(nf);
+    for (pose, b, p) in map_chunks(nf, nf * nj >= 4000, frame) {
+        poses.push(pose);
+        bits.push(b);
+        proposed.push(p);
+    }
     finish(input, poses, bits, proposed)
 }
 
@@ -514,19 +589,75 @@ pub const REST_COS: f64 = 0.5;
 /// of them.
 pub const REST_SHARE: f64 = 0.98;
 
-/// Solves one bone over the shot: `parent_z` is its parent's depth relative to the root.
+/// A piece of [`solve_shot_with_tracks`]: a bone's drawing (by its end joint), a sibling group's
+/// hints (by its index), a body frame's turns (by its index), a bone's solve, the root's track.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Piece {
+    Drawing(usize),
+    Group(usize),
+    Frame(usize),
+    Bone(usize),
+    Root,
+}
+
+/// The root's track, smoothed like the bones (its own noise only), in the picture plane.
+fn root_positions(input: &ShotInput, params: &TemporalParams, noise: f64) -> Vec<Option<DVec3>> {
+    let frames = input.frames;
+    let nf = frames.len();
+    let mut root: Vec<Option<DVec3>> = vec![None; nf];
+    for (s, e) in runs(nf, |f| click(&frames[f], 0).is_some()) {
+        let mut xs: Vec<f64> = (s..e).map(|f| click(&frames[f], 0).unwrap().x).collect();
+        let mut ys: Vec<f64> = (s..e).map(|f| click(&frames[f], 0).unwrap().y).collect();
+        let lam = strength(&xs, &ys, noise * noise, params.xy_gain);
+        if lam > 0.0 {
+            smooth_pair(&mut xs, &mut ys, lam);
+        }
+        for f in s..e {
+            let ppu = input.scales_at(f).pixels_per_unit;
+            if ppu.is_finite() && ppu > 0.0 {
+                let q = pixel_delta_to_plane(DVec2::new(xs[f - s], ys[f - s]), ppu);
+                root[f] = Some(DVec3::new(q.x, q.y, 0.0));
+            }
+        }
+    }
+    root
+}
+
+/// The result of a piece another one waits for.
+fn finished<T>(cell: &OnceLock<T>) -> &T {
+    cell.get()
+        .expect("a piece is finished before the pieces waiting for it start")
+}
+
+/// A bone's [`bone_drawing`] at every frame.
+type Drawing = Vec<Option<(DVec2, DVec2)>>;
+
+/// The bone from `p` to `j` at every frame of the shot (each frame's drawing worked out once, for
+/// the bone's own solve and its sibling group).
+fn bone_drawings(input: &ShotInput, tracks: &Tracks, j: usize, p: usize) -> Drawing {
+    let skel = input.skeleton;
+    let fixed_bppu = (input.scales.len() == 1).then(|| input.scales[0].bone_ppu(skel, j));
+    let bppu = |f: usize| fixed_bppu.unwrap_or_else(|| input.scales_at(f).bone_ppu(skel, j));
+    (0..input.frames.len())
+        .map(|f| bone_drawing(input, tracks, j, p, f, bppu(f)))
+        .collect()
+}
+
+/// Solves one bone over the shot: `parent_z` is its parent's depth relative to the root,
+/// `drawing` its [`bone_drawings`], `priors` the pose priors on it.
 #[allow(clippy::too_many_arguments)]
 fn solve_bone(
     input: &ShotInput,
     params: &TemporalParams,
     tracks: &Tracks,
     j: usize,
-    p: usize,
     parent_z: &[f64],
     hint: &[Option<Depth>],
+    drawing: &[Option<(DVec2, DVec2)>],
     priors: &BonePriors,
 ) -> BoneOut {
     let skel = input.skeleton;
+    let p = skel.joints[j].parent.unwrap_or(0);
     let frames = input.frames;
     let nf = frames.len();
     let noise = if params.noise_px.is_finite() {
@@ -545,7 +676,7 @@ fn solve_bone(
     let r = skel.bone_length(j);
     let fixed_bppu = (input.scales.len() == 1).then(|| input.scales[0].bone_ppu(skel, j));
     let bppu = |f: usize| fixed_bppu.unwrap_or_else(|| input.scales_at(f).bone_ppu(skel, j));
-    let drawn = |f: usize| bone_drawing(input, tracks, j, p, f, bppu(f));
+    let drawn = |f: usize| drawing[f];
     let mut last_sign: Option<Depth> = None;
     for (s, e) in runs(nf, |f| drawn(f).is_some()) {
         let len = e - s;
@@ -654,6 +785,9 @@ fn solve_bone(
                 .collect();
             smooth_series(&mut z, &w, lam * params.z_gain);
         }
+        // Once per run: for a zero-length bone this is a subnormal number, and making one
+        // costs the processor a hundred cycles or more.
+        let tiny = 1e-12 * r.max(1e-300);
         for k in 0..len {
             let f = s + k;
             let mut zk = z[k];
@@ -665,7 +799,7 @@ fn solve_bone(
             let mut v = DVec3::new(plane[k].x, plane[k].y, zk);
             if lam > 0.0 {
                 let l = v.length();
-                if l > 1e-12 * r.max(1e-300) {
+                if l > tiny {
                     v *= r / l;
                 }
             }
@@ -717,19 +851,23 @@ fn pattern_sign(m: usize, i: usize) -> f64 {
 /// product of their depths (`z_i z_j = o_i . o_j - d_i . d_j`), and only the whole group's
 /// mirror image is left to the inference over time, on the stacked depths of all of them (a
 /// group is rarely all in the picture plane at once, where a single bone often is).
-fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> {
+/// The groups are those at the joints `at`; `drawings` holds every member's [`bone_drawings`]
+/// (by joint).
+fn sibling_hints(
+    input: &ShotInput,
+    drawings: &[&[Option<(DVec2, DVec2)>]],
+    at: impl IntoIterator<Item = usize>,
+) -> Vec<Vec<Option<Depth>>> {
     let skel = input.skeleton;
     let frames = input.frames;
     let nf = frames.len();
     let nj = skel.len();
     let mut out = vec![vec![None; nf]; nj];
-    for p in 0..nj {
-        let mut members = skel.rigid_children(p);
+    for p in at {
+        let members = sibling_members(skel, p);
         if members.len() < 2 {
             continue;
         }
-        members.sort_by(|&a, &b| skel.bone_length(b).total_cmp(&skel.bone_length(a)));
-        members.truncate(6);
         let k = members.len();
         let rest: Vec<Vec<f64>> = members
             .iter()
@@ -743,13 +881,11 @@ fn sibling_hints(input: &ShotInput, tracks: &Tracks) -> Vec<Vec<Option<Depth>>> 
         let drawn = |f: usize| -> Option<Vec<DVec2>> {
             members
                 .iter()
-                .map(|&c| {
-                    let b = input.scales_at(f).bone_ppu(skel, c);
-                    bone_drawing(input, tracks, c, p, f, b).map(|(_, q)| q)
-                })
+                .map(|&c| drawings[c][f].map(|(_, q)| q))
                 .collect()
         };
-        for (s, e) in runs(nf, |f| drawn(f).is_some()) {
+        let all_drawn = |f: usize| members.iter().all(|&c| drawings[c][f].is_some());
+        for (s, e) in runs(nf, all_drawn) {
             let len = e - s;
             let mut z = vec![0.0; len * k];
             let mut fixed = vec![None; len];
@@ -834,72 +970,98 @@ const RIGID_MISFIT: f64 = 0.05;
 /// A pair misfit in more than this share of the frames it is drawn in is not taken as rigid.
 const RIGID_SHARE: f64 = 0.2;
 
-/// Per joint with a rigid pair of bones that the shot shows rigid, its rotation from the rest
-/// pose in every frame where the pair is drawn: from the pair's 3D vectors, their depths signed
-/// as their sibling group chose ([`sibling_hints`]; a bone without a hint lies in the picture
-/// plane).
+/// The body frames: per joint with a rigid pair of bones ([`rigid_pair`]) and a sibling group,
+/// its rotation from the rest pose in every frame where the pair is drawn, from the pair's 3D
+/// vectors, their depths signed as their sibling group chose ([`sibling_hints`]; a bone without
+/// a hint lies in the picture plane); none when the shot shows the pair not rigid.
 struct BodyFrames {
     joints: Vec<usize>,
-    rots: Vec<Vec<Option<DMat3>>>,
+    pairs: Vec<(usize, usize)>,
+    /// Per frame joint, the index of its sibling group.
+    groups: Vec<usize>,
+    rots: Vec<OnceLock<Option<Vec<Option<DMat3>>>>>,
 }
 
 impl BodyFrames {
-    fn new(
-        input: &ShotInput,
-        tracks: &Tracks,
-        hints: &[Vec<Option<Depth>>],
-        noise_px: f64,
-    ) -> BodyFrames {
-        let skel = input.skeleton;
-        let nf = input.frames.len();
+    fn new(skel: &Skeleton, groups: &[usize]) -> BodyFrames {
         let mut out = BodyFrames {
             joints: Vec::new(),
+            pairs: Vec::new(),
+            groups: Vec::new(),
             rots: Vec::new(),
         };
-        for a in 0..skel.len() {
-            let Some(pair) = rigid_pair(skel, a) else {
-                continue;
-            };
-            let drawn = |c: usize, f: usize| -> Option<(DVec2, f64)> {
-                let bp = input.scales_at(f).bone_ppu(skel, c);
-                let (_, q) = bone_drawing(input, tracks, c, a, f, bp)?;
-                Some((q, bone_depth(skel.bone_length(c), q.length()).0))
-            };
-            // The noise left in the pair's smoothed drawings (per unit of ppu).
-            let left = |c: usize| noise_px * (2.0 * variance_ratio(tracks.lam[c])).sqrt();
-            let (left_a, left_b) = (left(pair.0), left(pair.1));
-            let (ra, rb) = (skel.bone_length(pair.0), skel.bone_length(pair.1));
-            let (mut n, mut bad) = (0usize, 0usize);
-            let mut rots = vec![None; nf];
-            for (f, slot) in rots.iter_mut().enumerate() {
-                let (Some((qa, za)), Some((qb, zb))) = (drawn(pair.0, f), drawn(pair.1, f)) else {
-                    continue;
-                };
-                n += 1;
-                // Beyond what the click noise explains (3 sigmas, relative as the misfit is).
-                let bp = input.scales_at(f).bone_ppu(skel, pair.0);
-                let tol = RIGID_MISFIT + 3.0 * (left_a * rb + left_b * ra) / (bp * ra * rb);
-                if pair_misfit(skel, pair, qa, qb, za, zb) > tol {
-                    bad += 1;
-                }
-                let signed = |c: usize, q: DVec2, z: f64| {
-                    DVec3::new(q.x, q.y, hints[c][f].map_or(0.0, |d| d.sign() * z))
-                };
-                *slot = frame_rotation(skel, pair, signed(pair.0, qa, za), signed(pair.1, qb, zb));
-            }
-            if n > 0 && (bad as f64) <= RIGID_SHARE * n as f64 {
+        for (g, &a) in groups.iter().enumerate() {
+            if let Some(pair) = rigid_pair(skel, a) {
                 out.joints.push(a);
-                out.rots.push(rots);
+                out.pairs.push(pair);
+                out.groups.push(g);
+                out.rots.push(OnceLock::new());
             }
         }
         out
     }
 
-    /// The rotations of the first of `candidates` that is rigid in this shot.
-    fn first_of(&self, candidates: &[usize]) -> Option<&[Option<DMat3>]> {
-        candidates.iter().find_map(|a| {
-            let k = self.joints.iter().position(|b| b == a)?;
-            Some(self.rots[k].as_slice())
-        })
+    fn index(&self, joint: usize) -> Option<usize> {
+        self.joints.iter().position(|&a| a == joint)
     }
+
+    /// Works out frame `k` from its group's hints and its pair's drawings.
+    fn work_out<'a>(
+        &self,
+        k: usize,
+        input: &ShotInput,
+        tracks: &Tracks,
+        hints: &[Vec<Option<Depth>>],
+        drawing: impl Fn(usize) -> &'a [Option<(DVec2, DVec2)>],
+        noise_px: f64,
+    ) {
+        let skel = input.skeleton;
+        let nf = input.frames.len();
+        let pair = self.pairs[k];
+        let (da, db) = (drawing(pair.0), drawing(pair.1));
+        let (ra, rb) = (skel.bone_length(pair.0), skel.bone_length(pair.1));
+        let drawn = |d: &[Option<(DVec2, DVec2)>], r: f64, f: usize| -> Option<(DVec2, f64)> {
+            let (_, q) = d.get(f).copied().flatten()?;
+            Some((q, bone_depth(r, q.length()).0))
+        };
+        // The noise left in the pair's smoothed drawings (per unit of ppu).
+        let left = |c: usize| noise_px * (2.0 * variance_ratio(tracks.lam[c])).sqrt();
+        let (left_a, left_b) = (left(pair.0), left(pair.1));
+        let (mut n, mut bad) = (0usize, 0usize);
+        let mut rots = vec![None; nf];
+        for (f, slot) in rots.iter_mut().enumerate() {
+            let (Some((qa, za)), Some((qb, zb))) = (drawn(da, ra, f), drawn(db, rb, f)) else {
+                continue;
+            };
+            n += 1;
+            // Beyond what the click noise explains (3 sigmas, relative as the misfit is).
+            let bp = input.scales_at(f).bone_ppu(skel, pair.0);
+            let tol = RIGID_MISFIT + 3.0 * (left_a * rb + left_b * ra) / (bp * ra * rb);
+            if pair_misfit(skel, pair, qa, qb, za, zb) > tol {
+                bad += 1;
+            }
+            let signed = |c: usize, q: DVec2, z: f64| {
+                DVec3::new(q.x, q.y, hints[c][f].map_or(0.0, |d| d.sign() * z))
+            };
+            *slot = frame_rotation(skel, pair, signed(pair.0, qa, za), signed(pair.1, qb, zb));
+        }
+        let rigid = n > 0 && (bad as f64) <= RIGID_SHARE * n as f64;
+        let _ = self.rots[k].set(rigid.then_some(rots));
+    }
+
+    /// The turns of the first of `candidates` that is rigid in this shot (their pieces done).
+    fn first_of(&self, candidates: &[usize]) -> Option<&[Option<DMat3>]> {
+        candidates
+            .iter()
+            .find_map(|&a| self.rots[self.index(a)?].get()?.as_deref())
+    }
+}
+
+/// The bones of the sibling group at joint `p` ([`Skeleton::rigid_children`]), longest first (at
+/// most 6; zero-length bones have no side). Fewer than 2: no group.
+fn sibling_members(skel: &Skeleton, p: usize) -> Vec<usize> {
+    let mut members = skel.rigid_children(p);
+    members.sort_by(|&a, &b| skel.bone_length(b).total_cmp(&skel.bone_length(a)));
+    members.truncate(6);
+    members
 }
