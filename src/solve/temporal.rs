@@ -346,9 +346,10 @@ pub fn solve_shot_with_tracks(
     }
     let hinges = hinges(skel);
     let body = BodyFrames::new(skel, &groups);
+    let rest_cands: Vec<Vec<usize>> = (0..nj).map(|j| rest_frames(skel, j)).collect();
     // The body frames each bone's priors may read.
     let frames_read = |j: usize| -> Vec<usize> {
-        let mut v = rest_frames(skel, j);
+        let mut v = rest_cands[j].clone();
         for h in hinges.iter().filter(|h| h.lower == j || h.joint == j) {
             v.extend(&h.frames);
         }
@@ -444,7 +445,7 @@ pub fn solve_shot_with_tracks(
                     .iter()
                     .find(|h| h.joint == j)
                     .and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
-                rest: body.first_of(&rest_frames(skel, j)),
+                rest: body.first_of(&rest_cands[j]),
             };
             let o = solve_bone(input, params, tracks, j, parent_z, hint, drawing, &priors);
             let _ = outs[j].set(o);
