@@ -347,6 +347,15 @@ pub fn solve_shot_with_tracks(
     let hinges = hinges(skel);
     let body = BodyFrames::new(skel, &groups);
     let rest_cands: Vec<Vec<usize>> = (0..nj).map(|j| rest_frames(skel, j)).collect();
+    // A group's stiff members read the frames above it (never its own).
+    let group_frames: Vec<Vec<usize>> = groups
+        .iter()
+        .map(|&p| {
+            sibling_members(skel, p)
+                .first()
+                .map_or(Vec::new(), |&c| rest_cands[c].clone())
+        })
+        .collect();
     // The body frames each bone's priors may read.
     let frames_read = |j: usize| -> Vec<usize> {
         let mut v = rest_cands[j].clone();
@@ -370,6 +379,12 @@ pub fn solve_shot_with_tracks(
             Piece::Group(g) => sibling_members(skel, groups[g])
                 .into_iter()
                 .filter_map(|c| index(Piece::Drawing(c)))
+                .chain(
+                    group_frames[g]
+                        .iter()
+                        .filter_map(|&a| body.index(a))
+                        .filter_map(|k| index(Piece::Frame(k))),
+                )
                 .collect(),
             Piece::Frame(k) => {
                 let (a, b) = body.pairs[k];
@@ -415,7 +430,8 @@ pub fn solve_shot_with_tracks(
                 .iter()
                 .map(|d| d.get().map_or(&[][..], Vec::as_slice))
                 .collect();
-            let _ = hints[g].set(sibling_hints(input, &all, [groups[g]]));
+            let turns = body.first_of(&group_frames[g]);
+            let _ = hints[g].set(sibling_hints(input, &all, [groups[g]], turns));
         }
         Piece::Frame(k) => {
             let group_hints = finished(&hints[body.groups[k]]);
@@ -858,6 +874,7 @@ fn sibling_hints(
     input: &ShotInput,
     drawings: &[&[Option<(DVec2, DVec2)>]],
     at: impl IntoIterator<Item = usize>,
+    turns: Option<&[Option<DMat3>]>,
 ) -> Vec<Vec<Option<Depth>>> {
     let skel = input.skeleton;
     let frames = input.frames;
@@ -947,6 +964,22 @@ fn sibling_hints(
                     Depth::Near => [0.0, 1e-12],
                     Depth::Far => [1e-12, 0.0],
                 };
+            }
+            if let Some(turns) = turns {
+                // Stiff members (a chest's collar bones and neck on the pelvis's turn).
+                for (i, &c) in members.iter().enumerate() {
+                    let cos: Vec<Option<[f64; 2]>> = (s..e)
+                        .map(|f| {
+                            let dir = rest_dir(skel, c, turns[f]?);
+                            let (_, q) = drawings[c][f]?;
+                            let zi = z[(f - s) * k + i];
+                            Some([1.0, -1.0].map(|g: f64| {
+                                DVec3::new(q.x, q.y, g * zi).normalize_or_zero().dot(dir)
+                            }))
+                        })
+                        .collect();
+                    stiff_prior(&mut prior, &cos, skel.bone_length(c));
+                }
             }
             let g = infer_signs_stacked(&z, k, None, 1.0, OrderWeights::JERK, &fixed, &prior);
             for f in s..e {
