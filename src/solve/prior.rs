@@ -7,7 +7,7 @@
 //! ([`frame_rotation`]); the upper bone's own swing away from its rest direction in that frame
 //! then turns the side with it, without twist about the upper bone (a hip or shoulder twists
 //! little, and its twist is not in the drawing). A reading of the lower bone that folds against
-//! the side costs ([`hinge_costs`]); a nearly straight joint costs nothing either way.
+//! the side costs ([`hinge_side`]); a nearly straight joint costs nothing either way.
 
 use glam::{DMat3, DVec2, DVec3};
 
@@ -252,29 +252,36 @@ fn swing(from: DVec3, to: DVec3, v: DVec3) -> DVec3 {
     v + kv + k.cross(kv) / (1.0 + c)
 }
 
-/// How far each of two readings of the lower bone folds against the hinge, squared, in [0, 1]
-/// beyond `margin` (the sine of the fold angle toward the wrong side): `upper` is the upper bone
-/// in this frame, `rot` the frame joint's rotation from the rest pose.
-pub fn hinge_costs(
-    skel: &Skeleton,
-    hinge: &Hinge,
-    rot: DMat3,
-    upper: DVec3,
-    readings: [DVec3; 2],
-    margin: f64,
-) -> [f64; 2] {
+/// The hinge's side in a frame, across the upper bone: a reading `l` of the lower bone folds
+/// toward it by `l^ . side` (the sine of the fold angle, negative the wrong way). `upper` is the
+/// upper bone in this frame, `rot` the frame joint's rotation from the rest pose.
+pub fn hinge_side(skel: &Skeleton, hinge: &Hinge, rot: DMat3, upper: DVec3) -> DVec3 {
     let rest_upper = rot * skel.joints[hinge.joint].offset;
     let side = swing(rest_upper, upper, rot * hinge.side);
     let u = upper.normalize_or_zero();
-    readings.map(|lower| {
-        let l = lower.normalize_or_zero();
-        let v = (-(l - l.dot(u) * u).dot(side) - margin).max(0.0);
-        if v.is_finite() {
-            v * v
-        } else {
-            0.0
-        }
-    })
+    side - side.dot(u) * u
+}
+
+/// The cosines with `w` of a bone's two readings: drawn `q` (picture plane), depth magnitude
+/// `a`, near (+a) and far (-a); `w` need not be a unit vector.
+pub fn reading_cos(q: DVec2, a: f64, w: DVec3) -> [f64; 2] {
+    let n = (q.length_squared() + a * a).sqrt();
+    if !(n > 0.0 && n.is_finite()) {
+        return [0.0; 2];
+    }
+    let xy = q.x * w.x + q.y * w.y;
+    [(xy + a * w.z) / n, (xy - a * w.z) / n]
+}
+
+/// The cost of a reading whose cosine (or sine) with the side it should be on is `c`: the square
+/// of how far it is on the other side beyond `margin`.
+pub fn wrong_side_cost(c: f64, margin: f64) -> f64 {
+    let v = (-c - margin).max(0.0);
+    if v.is_finite() {
+        v * v
+    } else {
+        0.0
+    }
 }
 
 /// The joints whose frame may carry bone `j`'s rest direction ([`frame_joints`] from its start,
@@ -292,16 +299,6 @@ pub fn rest_frames(skel: &Skeleton, j: usize) -> Vec<usize> {
 /// Bone `j`'s rest direction carried to a frame by the body's turn `rot` (unit).
 pub fn rest_dir(skel: &Skeleton, j: usize, rot: DMat3) -> DVec3 {
     (rot * skel.joints[j].offset).normalize_or_zero()
-}
-
-/// How far a reading of the upper bone points behind the body, beyond `margin` (a cosine), squared.
-pub fn front_cost(front: DVec3, rot: DMat3, upper: DVec3, margin: f64) -> f64 {
-    let v = (-(upper.normalize_or_zero().dot(rot * front)) - margin).max(0.0);
-    if v.is_finite() {
-        v * v
-    } else {
-        0.0
-    }
 }
 
 #[cfg(test)]
@@ -330,12 +327,14 @@ mod tests {
         let back = DVec3::new(0.0, -0.3, -0.2);
         let fwd = DVec3::new(0.0, -0.3, 0.2);
         let rot = DMat3::IDENTITY;
-        let c = hinge_costs(&skel, knee, rot, up, [back, fwd], 0.0);
-        assert!(c[0] == 0.0 && c[1] > 0.2, "{c:?}");
+        let side = hinge_side(&skel, knee, rot, up);
+        let cost = |l: DVec3| wrong_side_cost(l.normalize().dot(side), 0.0);
+        assert!(cost(back) == 0.0 && cost(fwd) > 0.2);
         // The body turned half way round: the sides turn with it.
         let turn = DMat3::from_rotation_y(std::f64::consts::PI);
-        let c = hinge_costs(&skel, knee, turn, turn * up, [turn * back, back], 0.0);
-        assert!(c[0] == 0.0 && c[1] > 0.2, "{c:?}");
+        let side = hinge_side(&skel, knee, turn, turn * up);
+        let cost = |l: DVec3| wrong_side_cost(l.normalize().dot(side), 0.0);
+        assert!(cost(turn * back) == 0.0 && cost(back) > 0.2);
     }
 
     #[test]

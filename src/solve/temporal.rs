@@ -28,8 +28,8 @@ use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, 
 use super::infer::{infer_signs_stacked, OrderWeights};
 use super::par::{map_chunks, run_graph};
 use super::prior::{
-    frame_rotation, front_cost, hinge_costs, hinges, pair_misfit, rest_dir, rest_frames,
-    rigid_pair, Hinge,
+    frame_rotation, hinge_side, hinges, pair_misfit, reading_cos, rest_dir, rest_frames,
+    rigid_pair, wrong_side_cost, Hinge,
 };
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair, smooth_series};
@@ -591,7 +591,7 @@ pub const HINGE_WEIGHT: f64 = 1.0;
 pub const HINGE_MARGIN: f64 = 0.15;
 
 /// Weight of the prior that an upper bone (thigh, upper arm) does not point behind the body
-/// ([`front_cost`]), as [`HINGE_WEIGHT`].
+/// ([`wrong_side_cost`] of its cosine with the forward direction), as [`HINGE_WEIGHT`].
 pub const FRONT_WEIGHT: f64 = 1.0;
 /// How far behind the body (cosine with the forward direction) an upper bone may point for free:
 /// a thigh or an arm swings back some 30 degrees.
@@ -730,20 +730,19 @@ fn solve_bone(
                 let (Some(up), Some(rot)) = (h.upper[f], h.rot[f]) else {
                     continue;
                 };
-                let readings = [Depth::Near, Depth::Far]
-                    .map(|d| DVec3::new(plane[k].x, plane[k].y, d.sign() * depth_abs[k]));
-                let c = hinge_costs(skel, h.hinge, rot, up, readings, HINGE_MARGIN);
-                for side in 0..2 {
-                    pr[side] += HINGE_WEIGHT * r * r * c[side];
+                let side = hinge_side(skel, h.hinge, rot, up);
+                let c = reading_cos(plane[k], depth_abs[k], side);
+                for (p, c) in pr.iter_mut().zip(c) {
+                    *p += HINGE_WEIGHT * r * r * wrong_side_cost(c, HINGE_MARGIN);
                 }
             }
         }
         if let Some((fw, rots)) = priors.front {
             for (k, pr) in prior.iter_mut().enumerate() {
                 let Some(rot) = rots[s + k] else { continue };
-                for (side, d) in [(0, Depth::Near), (1, Depth::Far)] {
-                    let b = DVec3::new(plane[k].x, plane[k].y, d.sign() * depth_abs[k]);
-                    pr[side] += FRONT_WEIGHT * r * r * front_cost(fw, rot, b, FRONT_MARGIN);
+                let c = reading_cos(plane[k], depth_abs[k], rot * fw);
+                for (p, c) in pr.iter_mut().zip(c) {
+                    *p += FRONT_WEIGHT * r * r * wrong_side_cost(c, FRONT_MARGIN);
                 }
             }
         }
@@ -752,11 +751,11 @@ fn solve_bone(
         if let Some(rots) = priors.rest {
             let cos: Vec<Option<[f64; 2]>> = (0..len)
                 .map(|k| {
-                    let dir = rest_dir(skel, j, rots[s + k]?);
-                    Some([Depth::Near, Depth::Far].map(|d| {
-                        let b = DVec3::new(plane[k].x, plane[k].y, d.sign() * depth_abs[k]);
-                        b.normalize_or_zero().dot(dir)
-                    }))
+                    Some(reading_cos(
+                        plane[k],
+                        depth_abs[k],
+                        rest_dir(skel, j, rots[s + k]?),
+                    ))
                 })
                 .collect();
             stiff_prior(&mut prior, &cos, r);
@@ -972,10 +971,8 @@ fn sibling_hints(
                         .map(|f| {
                             let dir = rest_dir(skel, c, turns[f]?);
                             let (_, q) = drawings[c][f]?;
-                            let zi = z[(f - s) * k + i];
-                            Some([1.0, -1.0].map(|g: f64| {
-                                DVec3::new(q.x, q.y, g * zi).normalize_or_zero().dot(dir)
-                            }))
+                            // The group near: member 0 near, this one on its pattern's side.
+                            Some(reading_cos(q, z[(f - s) * k + i], dir))
                         })
                         .collect();
                     stiff_prior(&mut prior, &cos, skel.bone_length(c));
