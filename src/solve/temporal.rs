@@ -1096,3 +1096,27 @@ fn sibling_members(skel: &Skeleton, p: usize) -> Vec<usize> {
     members.truncate(6);
     members
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_stiff_bone_costs_only_for_readings_away_from_its_rest_direction() {
+        // One reading keeps cos 0.95 with the rest direction all through, the other swings.
+        let cos: Vec<Option<[f64; 2]>> = (0..50)
+            .map(|f| Some([0.95, (f as f64 * 0.3).cos()]))
+            .collect();
+        let mut prior = vec![[0.0; 2]; 50];
+        stiff_prior(&mut prior, &cos, 2.0);
+        assert!(prior.iter().all(|p| p[0] == 0.0));
+        assert!(prior.iter().any(|p| p[1] > 1.0), "{prior:?}");
+        // A loose bone (both readings far from rest in some frames) gets nothing.
+        let loose: Vec<Option<[f64; 2]>> = (0..50)
+            .map(|f| Some([(f as f64 * 0.2).cos(), (f as f64 * 0.3).sin()]))
+            .collect();
+        let mut prior = vec![[0.0; 2]; 50];
+        stiff_prior(&mut prior, &loose, 2.0);
+        assert!(prior.iter().all(|p| p == &[0.0, 0.0]));
+    }
+}
