@@ -2,12 +2,15 @@
 //!
 //! A hinge's side is a direction in the rest pose (a plugin's `bend`, or found from the rest
 //! pose of a human-like skeleton: [`hinges`]). To carry it to a frame of the shot, the clicks
-//! must say how the body turned: the nearest ancestor whose bones are rigid with each other (the
-//! pelvis for a knee, the chest for an elbow) has a rotation that its bones' 3D vectors fix
+//! must say how the body turned: the nearest ancestor with two bones rigid with each other and
+//! far enough apart (the pelvis; a chest whose collar bones spread wide enough) has a rotation
+//! that their 3D vectors fix
 //! ([`frame_rotation`]); the upper bone's own swing away from its rest direction in that frame
 //! then turns the side with it, without twist about the upper bone (a hip or shoulder twists
 //! little, and its twist is not in the drawing). A reading of the lower bone that folds against
-//! the side costs ([`hinge_side`]); a nearly straight joint costs nothing either way.
+//! the side costs ([`hinge_side`]); a nearly straight joint costs nothing either way. The same
+//! turns carry the body's forward direction (an upper bone hardly points behind the body) and a
+//! stiff bone's rest direction ([`rest_dir`]).
 
 use glam::{DMat3, DVec2, DVec3};
 
