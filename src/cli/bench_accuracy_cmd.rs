@@ -54,6 +54,10 @@ pub struct BenchAccuracyArgs {
     /// Per motion and view, the bones whose wrong near/far bits cost the most.
     #[arg(long)]
     pub bones: bool,
+    /// Look at the motions in their own axes (a z-up motion is then turned about a horizontal
+    /// axis by the yaws) instead of standing them upright.
+    #[arg(long)]
+    pub keep_axes: bool,
 }
 
 /// A motion resampled to `fps`: channel values interpolated linearly (angles the short way).
@@ -247,8 +251,10 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
         let data = bvh::parse(&src, stem).map_err(|e| e.in_file(path))?;
         // Stood upright: the views turn the figure about its vertical axis.
         let mut worlds = resample(&data, a.fps);
-        let up = upright(&worlds);
-        worlds.iter_mut().flatten().for_each(|p| *p = up * *p);
+        if !a.keep_axes {
+            let up = upright(&worlds);
+            worlds.iter_mut().flatten().for_each(|p| *p = up * *p);
+        }
         motions.push((stem.to_string(), data, worlds));
     }
     let parse_bits = |s: &str| -> Result<BitsGiven> {
