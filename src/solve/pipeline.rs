@@ -178,8 +178,8 @@ enum Piece {
 struct Smoothed {
     /// The solve's tracks ([`smoothed_tracks`] with its gain).
     tracks: Tracks,
-    /// Per joint, the bound of [`super::robust::bone_bounds`] on
-    /// [`super::temporal::smoothed_frames`] with [`SCALE_XY_GAIN`].
+    /// Per joint, the bound of [`super::robust::bone_bounds`] on the clicks smoothed
+    /// ([`super::temporal::smoothed_click`]) with [`SCALE_XY_GAIN`].
     per_bone: Vec<Option<(f64, bool)>>,
     /// Per joint, the scale estimate's tracks (the root's empty).
     scale_tracks: Vec<Vec<Option<DVec2>>>,

@@ -123,13 +123,8 @@ pub(crate) fn bone_bound(
     Some((v, best_noise <= MAX_REL_NOISE * best))
 }
 
-/// The median over frames of the three-point estimates, each frame's candidates chosen against
-/// `bound`.
-pub fn triple_median(skeleton: &Skeleton, frames: &[FrameObs], bound: Option<f64>) -> Option<f64> {
-    triple_median_of(skeleton, frames.len(), |f, j| click(&frames[f], j), bound)
-}
-
-/// [`triple_median`] of the clicks `click(f, j)` (frame f of `nf`, joint j).
+/// The median over frames of the three-point estimates on the clicks `click(f, j)` (frame f of
+/// `nf`, joint j), each frame's candidates chosen against `bound`.
 pub(crate) fn triple_median_of(
     skeleton: &Skeleton,
     nf: usize,

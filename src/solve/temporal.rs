@@ -257,8 +257,8 @@ pub(crate) fn smoothed_track(
     (track, used)
 }
 
-/// The noise left in a smoothed click (pixels, a typical value) of [`smoothed_frames`], from
-/// every joint's strength.
+/// The noise left in a smoothed click ([`smoothed_click`]; pixels, a typical value), from every
+/// joint's strength.
 pub(crate) fn smoothed_noise(noise_px: f64, lam: &[f64]) -> f64 {
     let mut ratios: Vec<f64> = lam.iter().skip(1).map(|&l| variance_ratio(l)).collect();
     ratios.sort_by(f64::total_cmp);
@@ -266,29 +266,8 @@ pub(crate) fn smoothed_noise(noise_px: f64, lam: &[f64]) -> f64 {
     noise_px * typical.sqrt()
 }
 
-/// The clicks with every joint's root-relative track smoothed (the root's own click kept), and
-/// the noise left in a smoothed click (pixels, a typical value).
-pub fn smoothed_frames(
-    frames: &[super::FrameObs],
-    noise_px: f64,
-    tracks: &Tracks,
-) -> (Vec<super::FrameObs>, f64) {
-    let (rel, lam) = (&tracks.rel, &tracks.lam);
-    let mut out = frames.to_vec();
-    for (f, o) in out.iter_mut().enumerate() {
-        let root = click(&frames[f], 0);
-        for (j, track) in rel.iter().enumerate().skip(1) {
-            o.points[j] = match (root, track[f]) {
-                (Some(r), Some(d)) => Some(r + d),
-                _ => None,
-            };
-        }
-    }
-    (out, smoothed_noise(noise_px, lam))
-}
-
-/// A click of [`smoothed_frames`] at frame `f` without building the frames: the root's as
-/// clicked (`track` None), another joint's from its smoothed root-relative `track`.
+/// A click with its joint's root-relative track smoothed, at frame `f`: the root's as clicked
+/// (`track` None), another joint's from its smoothed root-relative `track`.
 pub(crate) fn smoothed_click(
     frames: &[super::FrameObs],
     f: usize,
@@ -334,13 +313,12 @@ pub fn solve_shot_with_tracks(
     // every bone, on its drawing, its group's hints, the body frames its priors read and its
     // parent (the joint term of the near/far cost, the upper bone of a hinge).
     let parent = |j: usize| skel.joints[j].parent.unwrap_or(0);
-    let groups: Vec<usize> = (0..nj)
-        .filter(|&p| sibling_members(skel, p).len() >= 2)
-        .collect();
+    let members: Vec<Vec<usize>> = (0..nj).map(|p| sibling_members(skel, p)).collect();
+    let groups: Vec<usize> = (0..nj).filter(|&p| members[p].len() >= 2).collect();
     // The group a bone is a member of (its parent's, or through zero-length joints an ancestor's).
     let mut group_of: Vec<Option<usize>> = vec![None; nj];
     for (g, &p) in groups.iter().enumerate() {
-        for c in sibling_members(skel, p) {
+        for &c in &members[p] {
             group_of[c] = Some(g);
         }
     }
@@ -351,7 +329,7 @@ pub fn solve_shot_with_tracks(
     let group_frames: Vec<Vec<usize>> = groups
         .iter()
         .map(|&p| {
-            sibling_members(skel, p)
+            members[p]
                 .first()
                 .map_or(Vec::new(), |&c| rest_cands[c].clone())
         })
@@ -372,19 +350,21 @@ pub fn solve_shot_with_tracks(
         .chain((noise > 0.0).then_some(Piece::Root))
         .collect();
     let index = |piece: Piece| pieces.iter().position(|&q| q == piece);
+    // The pieces of the body frames of these joints (those that have one).
+    let frame_pieces = |joints: &[usize]| -> Vec<usize> {
+        joints
+            .iter()
+            .filter_map(|&a| index(Piece::Frame(body.index(a)?)))
+            .collect()
+    };
     let deps: Vec<Vec<usize>> = pieces
         .iter()
         .map(|&piece| match piece {
             Piece::Drawing(_) | Piece::Root => Vec::new(),
-            Piece::Group(g) => sibling_members(skel, groups[g])
-                .into_iter()
-                .filter_map(|c| index(Piece::Drawing(c)))
-                .chain(
-                    group_frames[g]
-                        .iter()
-                        .filter_map(|&a| body.index(a))
-                        .filter_map(|k| index(Piece::Frame(k))),
-                )
+            Piece::Group(g) => members[groups[g]]
+                .iter()
+                .filter_map(|&c| index(Piece::Drawing(c)))
+                .chain(frame_pieces(&group_frames[g]))
                 .collect(),
             Piece::Frame(k) => {
                 let (a, b) = body.pairs[k];
@@ -404,12 +384,7 @@ pub fn solve_shot_with_tracks(
             ]
             .into_iter()
             .flatten()
-            .chain(
-                frames_read(j)
-                    .into_iter()
-                    .filter_map(|a| body.index(a))
-                    .filter_map(|k| index(Piece::Frame(k))),
-            )
+            .chain(frame_pieces(&frames_read(j)))
             .collect(),
         })
         .collect();
@@ -566,14 +541,13 @@ struct BoneOut {
 struct HingeInput<'a> {
     hinge: &'a Hinge,
     upper: &'a [Option<DVec3>],
-    rot: &'a [Option<DMat3>],
+    rot: Turns<'a>,
 }
 
 /// Per frame, the rotation from the rest pose of a body part ([`BodyFrames`]).
 type Turns<'a> = &'a [Option<DMat3>];
 
 /// The pose priors on the bone being solved, each with what it needs per frame.
-#[derive(Default)]
 struct BonePriors<'a> {
     /// The bone is a hinge's lower bone.
     hinge: Option<HingeInput<'a>>,
@@ -873,7 +847,7 @@ fn sibling_hints(
     input: &ShotInput,
     drawings: &[&[Option<(DVec2, DVec2)>]],
     at: impl IntoIterator<Item = usize>,
-    turns: Option<&[Option<DMat3>]>,
+    turns: Option<Turns>,
 ) -> Vec<Vec<Option<Depth>>> {
     let skel = input.skeleton;
     let frames = input.frames;
@@ -1081,7 +1055,7 @@ impl BodyFrames {
     }
 
     /// The turns of the first of `candidates` that is rigid in this shot (their pieces done).
-    fn first_of(&self, candidates: &[usize]) -> Option<&[Option<DMat3>]> {
+    fn first_of(&self, candidates: &[usize]) -> Option<Turns<'_>> {
         candidates
             .iter()
             .find_map(|&a| self.rots[self.index(a)?].get()?.as_deref())
