@@ -54,6 +54,12 @@ pub fn upright(frames: &[Vec<DVec3>]) -> DMat3 {
     }
 }
 
+/// Turns a motion's frames by [`upright`].
+pub fn stand_upright(frames: &mut [Vec<DVec3>]) {
+    let up = upright(frames);
+    frames.iter_mut().flatten().for_each(|p| *p = up * *p);
+}
+
 /// The view frame of a point, in the camera's coordinates (x right, y up, z toward the viewer).
 pub fn to_view(view: &View, p: DVec3) -> DVec3 {
     view.camera.view(p)

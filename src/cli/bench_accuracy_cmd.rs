@@ -15,7 +15,7 @@ use crate::error::{InputError, Result};
 use crate::formats::read_text;
 use crate::skeleton::bvh::{self, BvhData, Channel};
 use crate::solve::{solve_observations, Depth, FrameObs, OrbitCamera, SolveOptions};
-use crate::synth::{observe, to_view, upright, Rng, View};
+use crate::synth::{observe, stand_upright, to_view, Rng, View};
 
 #[derive(Debug, Args)]
 pub struct BenchAccuracyArgs {
@@ -252,8 +252,7 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
         // Stood upright: the views turn the figure about its vertical axis.
         let mut worlds = resample(&data, a.fps);
         if !a.keep_axes {
-            let up = upright(&worlds);
-            worlds.iter_mut().flatten().for_each(|p| *p = up * *p);
+            stand_upright(&mut worlds);
         }
         motions.push((stem.to_string(), data, worlds));
     }

@@ -11,7 +11,7 @@ use crate::formats::keypoints::KeypointsFile;
 use crate::formats::read_text;
 use crate::skeleton::bvh;
 use crate::solve::OrbitCamera;
-use crate::synth::{observe, upright, Rng, View};
+use crate::synth::{observe, stand_upright, Rng, View};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Bits {
@@ -82,16 +82,15 @@ pub fn run(a: &SynthArgs) -> Result<()> {
         center: DVec2::new(960.0, 540.0),
     };
     let mut rng = Rng::new(a.seed);
-    let worlds: Vec<Vec<DVec3>> = (0..data.frame_count())
+    let mut worlds: Vec<Vec<DVec3>> = (0..data.frame_count())
         .step_by(a.every)
         .map(|f| data.world_positions(f))
         .collect();
     // Stood upright (z-up motion capture too): the yaw turns the figure about its vertical axis.
-    let up = upright(&worlds);
+    stand_upright(&mut worlds);
     let mut frames = Vec::new();
     for (k, w) in worlds.iter().enumerate() {
-        let w: Vec<DVec3> = w.iter().map(|&p| up * p).collect();
-        let mut o = observe(skel, &w, &view, a.noise, &mut rng);
+        let mut o = observe(skel, w, &view, a.noise, &mut rng);
         if a.bits == Bits::None || (a.bits == Bits::First && k > 0) {
             o.depth.iter_mut().for_each(|d| *d = None);
         }
