@@ -24,6 +24,7 @@ use std::sync::OnceLock;
 
 use glam::{DMat3, DVec2, DVec3};
 
+use super::crossing::fit_depths;
 use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
 use super::infer::{infer_signs_stacked, OrderWeights};
 use super::par::{map_chunks, run_graph};
@@ -32,7 +33,7 @@ use super::prior::{
     rigid_pair, wrong_side_cost, Hinge,
 };
 use super::shot::{finish, ShotInput, ShotSolution};
-use super::smooth::{estimate_noise, second_difference_power, smooth_pair, smooth_series};
+use super::smooth::{estimate_noise, second_difference_power, smooth_pair};
 use super::Depth;
 use crate::skeleton::Skeleton;
 
@@ -44,8 +45,14 @@ pub const DEFAULT_XY_GAIN: f64 = 1.0;
 /// The 2D smoothing strength the scale estimate works on (stronger smoothing lowers the
 /// drawn lengths' peaks, and the estimate with them: 3.8 % off at 2 px with 1.0, 1.3 % with 0.3).
 pub const SCALE_XY_GAIN: f64 = 0.3;
-/// Default multiplier of the depth smoothing strength.
+/// Default multiplier of the depth smoothing strength (the click noise over the bone's own
+/// motion; on the accuracy benchmark at 1 px with every bit, three seeds: 0.1 13.39 mm, 0.2
+/// 13.11, 0.3 13.06, 0.5 13.15).
 pub const DEFAULT_Z_GAIN: f64 = 0.3;
+
+/// Steps of a run's depth fit ([`fit_depths`]): at 1 px with every bit (3 seeds), 1 step 13.24
+/// mm, 2 13.01, 3 13.00; each costs about 0.3 ms of the 1000-frame solve.
+pub const DEPTH_FIT_STEPS: usize = 2;
 
 /// Default share of the bone's own depth (against its end joint's) in the near/far cost.
 pub const DEFAULT_OWN_WEIGHT: f64 = 0.7;
@@ -438,7 +445,7 @@ pub fn solve_shot_with_tracks(
                     .and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
                 rest: body.first_of(&rest_cands[j]),
             };
-            let o = solve_bone(input, params, tracks, j, parent_z, hint, drawing, &priors);
+            let o = solve_bone(input, params, j, parent_z, hint, drawing, &priors);
             let _ = outs[j].set(o);
         }
         Piece::Root => {
@@ -640,7 +647,6 @@ fn bone_drawings(input: &ShotInput, tracks: &Tracks, j: usize, p: usize) -> Draw
 fn solve_bone(
     input: &ShotInput,
     params: &TemporalParams,
-    tracks: &Tracks,
     j: usize,
     parent_z: &[f64],
     hint: &[Option<Depth>],
@@ -648,7 +654,6 @@ fn solve_bone(
     priors: &BonePriors,
 ) -> BoneOut {
     let skel = input.skeleton;
-    let p = skel.joints[j].parent.unwrap_or(0);
     let frames = input.frames;
     let nf = frames.len();
     let noise = if params.noise_px.is_finite() {
@@ -657,7 +662,6 @@ fn solve_bone(
         0.0
     };
     let noise_var = 2.0 * noise * noise;
-    let rel_lam = &tracks.lam;
     let mut out = BoneOut {
         bone: vec![None; nf],
         bits: vec![None; nf],
@@ -753,27 +757,18 @@ fn solve_bone(
             .map(|(a, s)| s.sign() * a)
             .collect();
         if lam > 0.0 {
-            // Depth from a smoothed drawing: its error is the drawing's residual error times
-            // |xy| / |z| (the slope of eq. 3), at most about sqrt(2 r e) near the picture
-            // plane. Weights relative to the drawing's (which is 1 per frame).
-            let ratio = 0.5 * (variance_ratio(rel_lam[j]) + variance_ratio(rel_lam[p]));
-            let w: Vec<f64> = (0..len)
-                .map(|k| {
-                    let bp = bppu(s + k);
-                    let sd2 = noise_var / (bp * bp);
-                    let ss2 = sd2 * ratio;
-                    let a2 = depth_abs[k] * depth_abs[k];
-                    let q2 = plane[k].length_squared();
-                    let lin = if a2 > 0.0 {
-                        ss2 * q2 / a2
-                    } else {
-                        f64::INFINITY
-                    };
-                    let sz2 = lin.min(2.0 * r * ss2.sqrt()) + 1e-300;
-                    (sd2 / sz2).min(1e6)
-                })
-                .collect();
-            smooth_series(&mut z, &w, lam * params.z_gain);
+            // The depth fitted to the squared depths as clicked ([`fit_depths`]), from the
+            // chosen sides, under a smoothness as strong as the click noise against the bone's
+            // own motion.
+            let (m, sigma, motion) = depth_data(&raw, r, noise_var, &bppu, s, &xs, &ys);
+            fit_depths(
+                &mut z,
+                &m,
+                &sigma,
+                params.z_gain / motion,
+                &fixed,
+                DEPTH_FIT_STEPS,
+            );
         }
         // Once per run: for a zero-length bone this is a subnormal number, and making one
         // costs the processor a hundred cycles or more.
@@ -803,6 +798,39 @@ fn solve_bone(
         }
     }
     out
+}
+
+/// A run's squared depths as clicked (`r^2 - d^2`, the noise's bias `E|n|^2` added back; two
+/// clicks per bone), their noise (about `2 r s`), and the bone's own motion: its drawing's
+/// second-difference power per coordinate less the noise's, skeleton units squared.
+fn depth_data(
+    raw: &[DVec2],
+    r: f64,
+    nv: f64,
+    bppu: &impl Fn(usize) -> f64,
+    s: usize,
+    xs: &[f64],
+    ys: &[f64],
+) -> (Vec<f64>, Vec<f64>, f64) {
+    let m: Vec<f64> = raw
+        .iter()
+        .enumerate()
+        .map(|(k, d)| {
+            let bp = bppu(s + k);
+            let dl = d.length() / bp;
+            r * r - dl * dl + 2.0 * nv / (bp * bp)
+        })
+        .collect();
+    let sigma: Vec<f64> = (0..raw.len())
+        .map(|k| {
+            let bp = bppu(s + k);
+            2.0 * r * (nv / (bp * bp)).sqrt()
+        })
+        .collect();
+    let bp = bppu(s + raw.len() / 2);
+    let raw_pow = 0.5 * (second_difference_power(xs) + second_difference_power(ys));
+    let motion = (raw_pow - 6.0 * nv).max(0.02 * nv) / (bp * bp);
+    (m, sigma, motion)
 }
 
 /// The bone from `p` to `j` at frame f, where it can be solved: as clicked (pixels) and in the
