@@ -115,7 +115,7 @@ mod tests {
         let mut z = vec![0.05, 0.04, 0.03, 0.02, -0.01, -0.02, -0.03, -0.04, -0.05];
         let mut fixed = vec![None; 9];
         fixed[5] = Some(Depth::Near);
-        fit_depths(&mut z, &m, &vec![0.01; 9], 10.0, &fixed, 20);
+        fit_depths(&mut z, &m, &[0.01; 9], 10.0, &fixed, 20);
         assert!(z[5] >= 0.0, "{z:?}");
     }
 
