@@ -23,8 +23,11 @@ fn click(obs: &FrameObs, j: usize) -> Option<DVec2> {
         .filter(|p| p.is_finite())
 }
 
-/// How many standard deviations of the remaining noise the largest smoothed length is lowered by.
-const EDGE_SIGMAS: f64 = 2.0;
+/// How many standard deviations of the remaining noise the largest smoothed length is lowered by
+/// (the largest of many noisy values overshoots by more than two: on the accuracy benchmark at
+/// 1 px, 10 seeds x 12 runs, the worst scale error is 1.30 % with 2, 0.94 % with 3, 1.06 % with
+/// 3.5; the mean +0.25 %, +0.13 %, +0.07 %).
+const EDGE_SIGMAS: f64 = 3.0;
 /// Bones whose remaining noise exceeds this fraction of their longest drawn length are left out
 /// (when any bone is below it).
 const MAX_REL_NOISE: f64 = 0.005;
