@@ -439,10 +439,10 @@ pub fn solve_shot_with_tracks(
                         rot: body.first_of(&h.frames)?,
                     })
                 }),
-                front: hinges.iter().find(|h| h.joint == j).and_then(|h| {
-                    let f = h.front?;
-                    Some((f, front_margin(h.side, f), body.first_of(&h.frames)?))
-                }),
+                front: hinges
+                    .iter()
+                    .find(|h| h.joint == j)
+                    .and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
                 rest: body.first_of(&rest_cands[j]),
             };
             let o = solve_bone(input, params, j, parent_z, hint, drawing, &priors);
@@ -558,9 +558,8 @@ type Turns<'a> = &'a [Option<DMat3>];
 struct BonePriors<'a> {
     /// The bone is a hinge's lower bone.
     hinge: Option<HingeInput<'a>>,
-    /// The bone is a hinge's upper bone: the body's forward direction (rest pose), how far
-    /// behind the body it may point for free ([`front_margin`]) and the body's turns.
-    front: Option<(DVec3, f64, Turns<'a>)>,
+    /// The bone is a hinge's upper bone: the body's forward direction (rest pose) and its turns.
+    front: Option<(DVec3, Turns<'a>)>,
     /// The turns of the body part that carries the bone's rest direction.
     rest: Option<Turns<'a>>,
 }
@@ -575,24 +574,9 @@ pub const HINGE_MARGIN: f64 = 0.15;
 /// Weight of the prior that an upper bone (thigh, upper arm) does not point behind the body
 /// ([`wrong_side_cost`] of its cosine with the forward direction), as [`HINGE_WEIGHT`].
 pub const FRONT_WEIGHT: f64 = 1.0;
-/// How far behind the body (cosine with the forward direction) a thigh may point for free: none
-/// (a thigh behind the body costs from the first degree: hips extend little, and a reading
-/// behind is far more often the mirror image; on the accuracy benchmark, 10 seeds with the arms'
-/// margin 0.3: 0.3 66.9 mm, 0.1 66.0, 0 65.7, -0.1 65.7).
-pub const FRONT_MARGIN_LEG: f64 = 0.0;
-/// The same for an upper arm, whose shoulder swings it back further (and overhead, behind the
-/// head: 0.4 69.8 mm, 0.3 65.7, 0.2 65.1, 0.1 65.9 with the thighs' margin 0).
-pub const FRONT_MARGIN_ARM: f64 = 0.2;
-
-/// The front margin of a hinge's upper bone: a leg's (a hinge folding backward, a knee) or an
-/// arm's.
-fn front_margin(side: DVec3, forward: DVec3) -> f64 {
-    if side.dot(forward) < 0.0 {
-        FRONT_MARGIN_LEG
-    } else {
-        FRONT_MARGIN_ARM
-    }
-}
+/// How far behind the body (cosine with the forward direction) an upper bone may point for free:
+/// a thigh or an arm swings back some 30 degrees.
+pub const FRONT_MARGIN: f64 = 0.3;
 
 /// Weight of the prior that a stiff bone stays near its rest direction in the body's frame
 /// (the squared shortfall of the cosine below [`REST_COS`]), as [`HINGE_WEIGHT`].
@@ -731,12 +715,12 @@ fn solve_bone(
                 }
             }
         }
-        if let Some((fw, margin, rots)) = priors.front {
+        if let Some((fw, rots)) = priors.front {
             for (k, pr) in prior.iter_mut().enumerate() {
                 let Some(rot) = rots[s + k] else { continue };
                 let c = reading_cos(plane[k], depth_abs[k], rot * fw);
                 for (p, c) in pr.iter_mut().zip(c) {
-                    *p += FRONT_WEIGHT * r * r * wrong_side_cost(c, margin);
+                    *p += FRONT_WEIGHT * r * r * wrong_side_cost(c, FRONT_MARGIN);
                 }
             }
         }
