@@ -258,3 +258,26 @@ fn a_knee_that_starts_straight_folds_backward_whichever_way_the_figure_faces() {
         }
     }
 }
+
+/// The scale a shot's noisy clicks give (1 px; no rigid triple to lean on in jumping_jacks, only
+/// the bound over all bones and frames, robust to the noise) within 1 % of the truth.
+#[test]
+fn the_scale_of_a_noisy_shot_is_estimated_within_one_percent() {
+    let mut worst: f64 = 0.0;
+    for (file, frames) in [
+        ("jumping_jacks.bvh", 100),
+        ("zombie.bvh", 200),
+        ("dab.bvh", 200),
+    ] {
+        for (yaw, seed) in [(0.0, 1), (90.0, 2), (135.0, 3)] {
+            let s = shot(file, yaw, 1.0, seed, frames);
+            let solved =
+                solve_observations(&s.skel, &s.obs, &s.times, &SolveOptions::default()).unwrap();
+            let err = solved.scales.pixels_per_unit / s.view.pixels_per_unit - 1.0;
+            worst = worst.max(err.abs());
+        }
+    }
+    // 0.53 % here; 0.86 % when the longest smoothed drawing is lowered by 2 sigmas of its
+    // noise instead of 3 (the target is 1 %).
+    assert!(worst < 0.007, "worst scale error {:.3} %", 100.0 * worst);
+}
