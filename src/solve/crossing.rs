@@ -21,8 +21,8 @@ pub const DAMPING: f64 = 0.3;
 /// Fits signed depths to squared depths over a run of frames: from `z` (the sides chosen by the
 /// inference), `steps` damped Newton steps on
 /// `sum_f ((z_f^2 - m_f) / sigma_f)^2 + lambda sum_f (z_{f-1} - 2 z_f + z_{f+1})^2`
-/// (the data term's curvature where it is convex, its Gauss-Newton part elsewhere; each step one
-/// pentadiagonal solve). A frame whose bit is `fixed` keeps its side.
+/// (the data term's curvature where it is convex, its Gauss-Newton part elsewhere, worked out at
+/// the start; each step one pentadiagonal solve). A frame whose bit is `fixed` keeps its side.
 pub fn fit_depths(
     z: &mut [f64],
     m: &[f64],
@@ -45,21 +45,12 @@ pub fn fit_depths(
             }
         })
         .collect();
-    let mut w = vec![0.0; n];
     let mut g = vec![0.0; n];
+    let mut factored: Option<Penta> = None;
     for _ in 0..steps {
-        // The gradient and curvature (both halved) of the data term, then the smoothness
-        // term's gradient (its curvature is lambda D2^T D2, in the solve).
-        let mut wsum = 0.0;
+        // The data term's gradient (halved), then the smoothness term's.
         for f in 0..n {
-            let (zz, i2) = (z[f] * z[f], inv[f] * inv[f]);
-            g[f] = 2.0 * (zz - m[f]) * z[f] * i2;
-            w[f] = (4.0 * zz).max(6.0 * zz - 2.0 * m[f]) * i2;
-            wsum += w[f];
-        }
-        let damp = DAMPING * (wsum / n as f64).max(1e-12);
-        for v in &mut w {
-            *v += damp;
+            g[f] = 2.0 * (z[f] * z[f] - m[f]) * z[f] * inv[f] * inv[f];
         }
         for f in 0..n - 2 {
             let a = lambda * (z[f] - 2.0 * z[f + 1] + z[f + 2]);
@@ -67,7 +58,23 @@ pub fn fit_depths(
             g[f + 1] -= 2.0 * a;
             g[f + 2] += a;
         }
-        Penta::smoother(&w, lambda).solve(&mut g);
+        // The curvature at the start serves every step (a chord method: factoring is most of a
+        // step's cost, and the pose is the same within 0.2 mm on the benchmark): the data
+        // term's (halved), damped, and the smoothness term's lambda D2^T D2.
+        let p = factored.get_or_insert_with(|| {
+            let mut w: Vec<f64> = (0..n)
+                .map(|f| {
+                    let zz = z[f] * z[f];
+                    (4.0 * zz).max(6.0 * zz - 2.0 * m[f]) * inv[f] * inv[f]
+                })
+                .collect();
+            let damp = DAMPING * (w.iter().sum::<f64>() / n as f64).max(1e-12);
+            for v in &mut w {
+                *v += damp;
+            }
+            Penta::smoother(&w, lambda)
+        });
+        p.solve(&mut g);
         for f in 0..n {
             z[f] -= g[f];
             if let Some(Some(b)) = fixed.get(f) {

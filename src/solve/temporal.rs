@@ -50,8 +50,9 @@ pub const SCALE_XY_GAIN: f64 = 0.3;
 /// 13.11, 0.3 13.06, 0.5 13.15).
 pub const DEFAULT_Z_GAIN: f64 = 0.3;
 
-/// Steps of a run's depth fit ([`fit_depths`]): at 1 px with every bit (3 seeds), 1 step 13.24
-/// mm, 2 13.01, 3 13.00; each costs about 0.3 ms of the 1000-frame solve.
+/// Steps of a run's depth fit ([`fit_depths`]): at 1 px with every bit, three seeds, 2 steps
+/// 13.24 mm, 3 13.20, 4 13.19 (seed 1: 1 step 13.24, 2 12.99); a step after the first costs a
+/// gradient and a solve.
 pub const DEPTH_FIT_STEPS: usize = 2;
 
 /// Default share of the bone's own depth (against its end joint's) in the near/far cost.
