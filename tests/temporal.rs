@@ -281,3 +281,92 @@ fn the_scale_of_a_noisy_shot_is_estimated_within_one_percent() {
     // noise instead of 3 (the target is 1 %).
     assert!(worst < 0.007, "worst scale error {:.3} %", 100.0 * worst);
 }
+
+/// Cartoon timing: a pose held for 12 frames, snapped to another in one frame, held, snapped
+/// back (held drawings and a smear). With 1 px clicks and every bit given, the default solve
+/// smooths the holds without dragging the snaps: at the frames on either side of each snap the
+/// pose is as close to the truth as the paper's per-frame answer is on average, not halfway
+/// between the two poses.
+#[test]
+fn held_drawings_and_snaps_are_not_blurred() {
+    let s = shot("jumping_jacks.bvh", 30.0, 0.0, 1, 100);
+    // Two poses far apart: the first frame and the one most different from it.
+    let a = 0;
+    let pose_gap = |f: usize| -> f64 {
+        let (pa, pf) = (&s.worlds[a], &s.worlds[f]);
+        pa.iter()
+            .zip(pf)
+            .map(|(x, y)| ((*x - pa[0]) - (*y - pf[0])).length())
+            .sum()
+    };
+    let b = (0..s.worlds.len())
+        .max_by(|&x, &y| pose_gap(x).total_cmp(&pose_gap(y)))
+        .unwrap();
+    let order: Vec<usize> = [a, b, a]
+        .iter()
+        .flat_map(|&f| std::iter::repeat_n(f, 12))
+        .collect();
+    let worlds: Vec<Vec<DVec3>> = order.iter().map(|&f| s.worlds[f].clone()).collect();
+    let mut rng = Rng::new(11);
+    let obs: Vec<FrameObs> = worlds
+        .iter()
+        .map(|w| observe(&s.skel, w, &s.view, 1.0, &mut rng))
+        .collect();
+    let times: Vec<f64> = (0..worlds.len()).map(|f| f as f64 / 24.0).collect();
+    let held = Shot {
+        skel: s.skel.clone(),
+        worlds,
+        obs,
+        times,
+        view: s.view.clone(),
+    };
+    let given = SolveOptions {
+        pixels_per_unit: Some(held.view.pixels_per_unit),
+        ..Default::default()
+    };
+    let solve = |smoothing: Option<f64>| {
+        let o = SolveOptions {
+            smoothing,
+            ..given.clone()
+        };
+        solve_observations(&held.skel, &held.obs, &held.times, &o).unwrap()
+    };
+    let default = solve(None);
+    let paper = solve(Some(0.0));
+    let frame_error = |poses: &[celcap::solve::FramePose], f: usize| {
+        mean_error(
+            &Shot {
+                skel: held.skel.clone(),
+                worlds: vec![held.worlds[f].clone()],
+                obs: Vec::new(),
+                times: Vec::new(),
+                view: held.view.clone(),
+            },
+            &poses[f..=f],
+        )
+    };
+    let n = held.worlds.len();
+    let paper_mean: f64 = (0..n)
+        .map(|f| frame_error(&paper.solution.poses, f))
+        .sum::<f64>()
+        / n as f64;
+    let held_mean: f64 = (0..n)
+        .filter(|f| f % 12 != 0 && f % 12 != 11)
+        .map(|f| frame_error(&default.solution.poses, f))
+        .sum::<f64>()
+        / (n - 6) as f64;
+    assert!(
+        held_mean < 0.8 * paper_mean,
+        "held frames {held_mean} mm, per-frame answer {paper_mean} mm"
+    );
+    // The poses are some 360 mm apart per joint; a blurred snap is off by a good part of that.
+    // (Here 17-29 mm against 22 mm; forcing a 5 px smoothing blurs even the holds, 28 mm.)
+    for f in [11, 12, 23, 24] {
+        let e = frame_error(&default.solution.poses, f);
+        assert!(
+            e < 1.5 * paper_mean,
+            "frame {f} next to a snap: {e} mm (per-frame answer {paper_mean} mm on average)"
+        );
+    }
+    assert!(pose_gap(b) / s.skel.rest_span() * 1700.0 / s.skel.len() as f64 > 150.0);
+}
