@@ -318,7 +318,7 @@ fn held_drawings_and_snaps_are_not_blurred() {
         worlds,
         obs,
         times,
-        view: s.view.clone(),
+        view: s.view,
     };
     let given = SolveOptions {
         pixels_per_unit: Some(held.view.pixels_per_unit),
@@ -340,7 +340,7 @@ fn held_drawings_and_snaps_are_not_blurred() {
                 worlds: vec![held.worlds[f].clone()],
                 obs: Vec::new(),
                 times: Vec::new(),
-                view: held.view.clone(),
+                view: held.view,
             },
             &poses[f..=f],
         )
