@@ -316,6 +316,11 @@ pub fn solve_shot_with_tracks(
     } else {
         0.0
     };
+    let span_px = input
+        .scales
+        .first()
+        .map_or(f64::NAN, |sc| sc.pixels_per_unit * skel.rest_span());
+    let gain = prior_gain(noise, span_px);
     // The pieces, each waiting for what it reads: every bone's drawing; the near/far hints of
     // each sibling group, on its members' drawings; the body frames, on their group's hints;
     // every bone, on its drawing, its group's hints, the body frames its priors read and its
@@ -414,7 +419,7 @@ pub fn solve_shot_with_tracks(
                 .map(|d| d.get().map_or(&[][..], Vec::as_slice))
                 .collect();
             let turns = body.first_of(&group_frames[g]);
-            let _ = hints[g].set(sibling_hints(input, &all, [groups[g]], turns));
+            let _ = hints[g].set(sibling_hints(input, &all, [groups[g]], turns, gain));
         }
         Piece::Frame(k) => {
             let group_hints = finished(&hints[body.groups[k]]);
@@ -445,6 +450,7 @@ pub fn solve_shot_with_tracks(
                     .find(|h| h.joint == j)
                     .and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
                 rest: body.first_of(&rest_cands[j]),
+                gain,
             };
             let o = solve_bone(input, params, j, parent_z, hint, drawing, &priors);
             let _ = outs[j].set(o);
@@ -511,7 +517,7 @@ const STIFF_SLACK: f64 = 0.05;
 /// Adds the cost of readings away from a stiff bone's rest direction (`cos[k]`: the cosine of
 /// the near and far readings with it, per frame of the run), when the run shows the bone stiff:
 /// one of its readings keeps at least [`REST_COS`] in [`REST_SHARE`] of the frames.
-fn stiff_prior(prior: &mut [[f64; 2]], cos: &[Option<[f64; 2]>], r: f64) {
+fn stiff_prior(prior: &mut [[f64; 2]], cos: &[Option<[f64; 2]>], r: f64, gain: f64) {
     let mut best: Vec<f64> = cos.iter().flatten().map(|c| c[0].max(c[1])).collect();
     if best.is_empty() {
         return;
@@ -530,7 +536,7 @@ fn stiff_prior(prior: &mut [[f64; 2]], cos: &[Option<[f64; 2]>], r: f64) {
         if let Some(c) = c {
             for side in 0..2 {
                 let v = (thr - c[side]).max(0.0) * scale;
-                pr[side] += REST_WEIGHT * r * r * v * v;
+                pr[side] += gain * REST_WEIGHT * r * r * v * v;
             }
         }
     }
@@ -563,7 +569,34 @@ struct BonePriors<'a> {
     front: Option<(DVec3, Turns<'a>)>,
     /// The turns of the body part that carries the bone's rest direction.
     rest: Option<Turns<'a>>,
+    /// Multiplies every prior's weight ([`prior_gain`]).
+    gain: f64,
 }
+
+/// How much the pose priors weigh, for click noise `noise_px` on a figure whose rest span is
+/// `span_px` pixels: the less the clicks say, the more. With exact clicks the drawings decide
+/// nearly everything and a prior is best a tie-breaker; at 1 px on a 500 px figure the priors
+/// decide most passes near the picture plane. On the accuracy benchmark (first-frame bits, the
+/// same gain for every prior): exact clicks 30.4 mm with none, 13.4 at 0.02, 14.5 at 0.05, 19.2
+/// at 1; 0.25 px 42.3 mm at 0.3, 43.2 at 1; 0.5 px 50.8 at 1, 51.0 at 4, 55.6 at 0.1; 1 px (ten
+/// seeds) 67.0 at 1, 65.9 at 4, 66.1 at 8; 2 px 84.9 at 1, 81.1 at 4, 80.7 at 8. The curve
+/// `4 v^1.5` (v the noise relative to a 500 px figure) passes through these, between a floor
+/// and a cap.
+pub fn prior_gain(noise_px: f64, span_px: f64) -> f64 {
+    let v = if span_px > 0.0 && span_px.is_finite() && noise_px.is_finite() {
+        noise_px.max(0.0) * 500.0 / span_px
+    } else {
+        1.0
+    };
+    (PRIOR_GAIN_AT_1PX * v.powf(1.5)).clamp(PRIOR_GAIN_FLOOR, PRIOR_GAIN_CAP)
+}
+
+/// [`prior_gain`] at 1 px on a 500 px figure.
+pub const PRIOR_GAIN_AT_1PX: f64 = 4.0;
+/// [`prior_gain`] with exact clicks: a tie-breaker.
+pub const PRIOR_GAIN_FLOOR: f64 = 0.03;
+/// [`prior_gain`] at most.
+pub const PRIOR_GAIN_CAP: f64 = 8.0;
 
 /// Weight of a hinge prior's cost (the squared sine of a fold to the wrong side beyond
 /// [`HINGE_MARGIN`], times the bone's squared length) against the squared jerk of the depth.
@@ -712,7 +745,7 @@ fn solve_bone(
                 let side = hinge_side(skel, h.hinge, rot, up);
                 let c = reading_cos(plane[k], depth_abs[k], side);
                 for (p, c) in pr.iter_mut().zip(c) {
-                    *p += HINGE_WEIGHT * r * r * wrong_side_cost(c, HINGE_MARGIN);
+                    *p += priors.gain * HINGE_WEIGHT * r * r * wrong_side_cost(c, HINGE_MARGIN);
                 }
             }
         }
@@ -721,7 +754,7 @@ fn solve_bone(
                 let Some(rot) = rots[s + k] else { continue };
                 let c = reading_cos(plane[k], depth_abs[k], rot * fw);
                 for (p, c) in pr.iter_mut().zip(c) {
-                    *p += FRONT_WEIGHT * r * r * wrong_side_cost(c, FRONT_MARGIN);
+                    *p += priors.gain * FRONT_WEIGHT * r * r * wrong_side_cost(c, FRONT_MARGIN);
                 }
             }
         }
@@ -737,7 +770,7 @@ fn solve_bone(
                     ))
                 })
                 .collect();
-            stiff_prior(&mut prior, &cos, r);
+            stiff_prior(&mut prior, &cos, r, priors.gain);
         }
         let base: Vec<f64> = (s..e).map(|f| parent_z[f]).collect();
         // The user's bits, else what the bone's sibling group says.
@@ -877,6 +910,7 @@ fn sibling_hints(
     drawings: &[&[Option<(DVec2, DVec2)>]],
     at: impl IntoIterator<Item = usize>,
     turns: Option<Turns>,
+    gain: f64,
 ) -> Vec<Vec<Option<Depth>>> {
     let skel = input.skeleton;
     let frames = input.frames;
@@ -978,7 +1012,7 @@ fn sibling_hints(
                             Some(reading_cos(q, z[(f - s) * k + i], dir))
                         })
                         .collect();
-                    stiff_prior(&mut prior, &cos, skel.bone_length(c));
+                    stiff_prior(&mut prior, &cos, skel.bone_length(c), gain);
                 }
             }
             let g = infer_signs_stacked(&z, k, None, 1.0, OrderWeights::JERK, &fixed, &prior);
@@ -1105,13 +1139,27 @@ mod tests {
     use super::*;
 
     #[test]
+    fn priors_weigh_more_as_the_clicks_say_less() {
+        // Exact clicks: a tie-breaker; 1 px on a 500 px figure: the benchmark's value; the
+        // same noise on a figure twice as large says twice as little.
+        assert_eq!(prior_gain(0.0, 500.0), PRIOR_GAIN_FLOOR);
+        assert!((prior_gain(1.0, 500.0) - PRIOR_GAIN_AT_1PX).abs() < 1e-12);
+        assert!((prior_gain(2.0, 1000.0) - PRIOR_GAIN_AT_1PX).abs() < 1e-12);
+        assert!(prior_gain(0.5, 500.0) < prior_gain(1.0, 500.0));
+        assert_eq!(prior_gain(50.0, 500.0), PRIOR_GAIN_CAP);
+        // Nothing to go on: the 1 px value.
+        assert!((prior_gain(1.0, f64::NAN) - PRIOR_GAIN_AT_1PX).abs() < 1e-12);
+        assert!(prior_gain(f64::NAN, 500.0).is_finite());
+    }
+
+    #[test]
     fn a_stiff_bone_costs_only_for_readings_away_from_its_rest_direction() {
         // One reading keeps cos 0.95 with the rest direction all through, the other swings.
         let cos: Vec<Option<[f64; 2]>> = (0..50)
             .map(|f| Some([0.95, (f as f64 * 0.3).cos()]))
             .collect();
         let mut prior = vec![[0.0; 2]; 50];
-        stiff_prior(&mut prior, &cos, 2.0);
+        stiff_prior(&mut prior, &cos, 2.0, 1.0);
         assert!(prior.iter().all(|p| p[0] == 0.0));
         assert!(prior.iter().any(|p| p[1] > 1.0), "{prior:?}");
         // A loose bone (both readings far from rest in some frames) gets nothing.
@@ -1119,7 +1167,7 @@ mod tests {
             .map(|f| Some([(f as f64 * 0.2).cos(), (f as f64 * 0.3).sin()]))
             .collect();
         let mut prior = vec![[0.0; 2]; 50];
-        stiff_prior(&mut prior, &loose, 2.0);
+        stiff_prior(&mut prior, &loose, 2.0, 1.0);
         assert!(prior.iter().all(|p| p == &[0.0, 0.0]));
     }
 }
