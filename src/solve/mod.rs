@@ -12,7 +12,7 @@
 //!   come back within 1e-6 of the figure's span.
 
 pub mod camera;
-pub mod crossing;
+pub mod depth_fit;
 pub mod frame;
 pub mod infer;
 mod par;

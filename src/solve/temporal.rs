@@ -24,7 +24,7 @@ use std::sync::OnceLock;
 
 use glam::{DMat3, DVec2, DVec3};
 
-use super::crossing::fit_depths;
+use super::depth_fit::fit_depths;
 use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
 use super::infer::{infer_signs_stacked, OrderWeights};
 use super::par::{map_chunks, run_graph};
@@ -46,8 +46,8 @@ pub const DEFAULT_XY_GAIN: f64 = 1.0;
 /// drawn lengths' peaks, and the estimate with them: 3.8 % off at 2 px with 1.0, 1.3 % with 0.3).
 pub const SCALE_XY_GAIN: f64 = 0.3;
 /// Default multiplier of the depth smoothing strength (the click noise over the bone's own
-/// motion; on the accuracy benchmark at 1 px with every bit, three seeds: 0.1 13.39 mm, 0.2
-/// 13.11, 0.3 13.06, 0.5 13.15).
+/// motion; on the accuracy benchmark at 1 px with every bit, three seeds, the depth fit run to
+/// convergence: 0.1 13.39 mm, 0.2 13.11, 0.3 13.06, 0.5 13.15).
 pub const DEFAULT_Z_GAIN: f64 = 0.3;
 
 /// Steps of a run's depth fit ([`fit_depths`]): at 1 px with every bit, three seeds, 2 steps
@@ -1140,8 +1140,8 @@ mod tests {
 
     #[test]
     fn priors_weigh_more_as_the_clicks_say_less() {
-        // Exact clicks: a tie-breaker; 1 px on a 500 px figure: the benchmark's value; the
-        // same noise on a figure twice as large says twice as little.
+        // Exact clicks: a tie-breaker; 1 px on a 500 px figure: the benchmark's value, and so
+        // is 2 px on a figure twice as large.
         assert_eq!(prior_gain(0.0, 500.0), PRIOR_GAIN_FLOOR);
         assert!((prior_gain(1.0, 500.0) - PRIOR_GAIN_AT_1PX).abs() < 1e-12);
         assert!((prior_gain(2.0, 1000.0) - PRIOR_GAIN_AT_1PX).abs() < 1e-12);

@@ -7,7 +7,7 @@
 //! own `E|n|^2` is added back. So the depth is fitted to the squared depths as clicked, under a
 //! smoothness penalty: near the plane the clicks say little and the neighbouring frames decide,
 //! away from it the clicks decide (a frame's weight in the fit is its depth's own sensitivity,
-//! `4 z^2 / s_m^2`, worked out at every step rather than guessed from a noisy square root).
+//! about `4 z^2 / s_m^2`, rather than a guess from a noisy square root).
 
 use super::smooth::Penta;
 use super::Depth;
@@ -15,7 +15,7 @@ use super::Depth;
 /// How much the steps of [`fit_depths`] are damped: this share of the data term's mean
 /// curvature is added at every frame (frames near the picture plane, where the clicks say
 /// little of the depth, move with their neighbours rather than on their own). On the accuracy
-/// benchmark at 1 px with every bit (3 seeds, 2 steps): 0.1 13.14 mm, 0.3 13.01, 1 13.03.
+/// benchmark at 1 px with every bit (seed 1, two steps): 0.1 13.14 mm, 0.3 13.01, 1 13.03.
 pub const DAMPING: f64 = 0.3;
 
 /// Fits signed depths to squared depths over a run of frames: from `z` (the sides chosen by the
