@@ -37,11 +37,12 @@ use super::smooth::{estimate_noise, second_difference_power, smooth_pair};
 use super::Depth;
 use crate::skeleton::Skeleton;
 
-/// Default multiplier of the 2D smoothing strength of the solve (tuned on the accuracy benchmark:
-/// 0.3 gives the best pose with every bit given, 11.47 mm against 11.54 mm at 1 px over three
-/// seeds, but 1.0 makes the near/far inference from the first frame's bits clearly better,
-/// 87.6 mm against 93.5 mm).
-pub const DEFAULT_XY_GAIN: f64 = 1.0;
+/// Default multiplier of the 2D smoothing strength of the solve, tuned on the accuracy benchmark
+/// for the near/far inference, which likes its drawings smoother than the pose does (upright
+/// views, 14 December, ten seeds, first-frame bits at 1 px: 0.6 65.5 mm, 1.0 65.9, 1.5 63.7,
+/// 2.0 64.3, 3.0 64.2; at 30 fps 69.3 with 1.0, 65.7 with 1.5; with every bit, three seeds:
+/// 0.6 13.12, 1.0 13.24, 1.5 13.39).
+pub const DEFAULT_XY_GAIN: f64 = 1.5;
 /// The 2D smoothing strength the scale estimate works on (stronger smoothing lowers the
 /// drawn lengths' peaks, and the estimate with them: 3.8 % off at 2 px with 1.0, 1.3 % with 0.3).
 pub const SCALE_XY_GAIN: f64 = 0.3;
