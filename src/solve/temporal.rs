@@ -140,12 +140,21 @@ pub fn shot_noise(skeleton: &Skeleton, frames: &[super::FrameObs]) -> f64 {
 /// Strength of the second-difference penalty for a 2D series with noise variance `noise_var`
 /// per coordinate: noise power over the motion's own second-difference power.
 pub(crate) fn strength(xs: &[f64], ys: &[f64], noise_var: f64, gain: f64) -> f64 {
-    if noise_var <= 0.0 || xs.len() < 3 {
+    strength_of(motion_power(xs, ys, noise_var), xs.len(), noise_var, gain)
+}
+
+/// The second-difference power per coordinate of a 2D series' own motion: its series' less the
+/// noise's (white noise adds 6 `noise_var`), kept above a fiftieth of the noise variance.
+pub(crate) fn motion_power(xs: &[f64], ys: &[f64], noise_var: f64) -> f64 {
+    let raw = 0.5 * (second_difference_power(xs) + second_difference_power(ys));
+    (raw - 6.0 * noise_var).max(0.02 * noise_var)
+}
+
+/// [`strength`] of a series of `n` frames whose [`motion_power`] is `motion`.
+fn strength_of(motion: f64, n: usize, noise_var: f64, gain: f64) -> f64 {
+    if noise_var <= 0.0 || n < 3 {
         return 0.0;
     }
-    let raw = 0.5 * (second_difference_power(xs) + second_difference_power(ys));
-    // White noise adds 6 noise_var to the second-difference power.
-    let motion = (raw - 6.0 * noise_var).max(0.02 * noise_var);
     gain * noise_var / motion
 }
 
@@ -722,7 +731,9 @@ fn solve_bone(
         }
         let xs: Vec<f64> = raw.iter().map(|d| d.x).collect();
         let ys: Vec<f64> = raw.iter().map(|d| d.y).collect();
-        let lam = strength(&xs, &ys, noise_var, params.xy_gain);
+        // The drawing's own motion, once: it sets the 2D smoothing and the depth fit's.
+        let motion_px = motion_power(&xs, &ys, noise_var);
+        let lam = strength_of(motion_px, len, noise_var, params.xy_gain);
         let depth_abs: Vec<f64> = plane.iter().map(|q| bone_depth(r, q.length()).0).collect();
         let fixed: Vec<Option<Depth>> = (s..e)
             .map(|f| frames[f].depth.get(j).copied().flatten())
@@ -795,7 +806,7 @@ fn solve_bone(
             // The depth fitted to the squared depths as clicked ([`fit_depths`]), from the
             // chosen sides, under a smoothness as strong as the click noise against the bone's
             // own motion.
-            let (m, sigma, motion) = depth_data(&raw, r, noise_var, &bppu, s, &xs, &ys);
+            let (m, sigma, motion) = depth_data(&raw, r, noise_var, &bppu, s, motion_px);
             fit_depths(
                 &mut z,
                 &m,
@@ -836,16 +847,15 @@ fn solve_bone(
 }
 
 /// A run's squared depths as clicked (`r^2 - d^2`, the noise's bias `E|n|^2` added back; two
-/// clicks per bone), their noise (about `2 r s`), and the bone's own motion: its drawing's
-/// second-difference power per coordinate less the noise's, skeleton units squared.
+/// clicks per bone), their noise (about `2 r s`), and the bone's own motion (its drawing's
+/// [`motion_power`], `motion_px`, in skeleton units squared).
 fn depth_data(
     raw: &[DVec2],
     r: f64,
     nv: f64,
     bppu: &impl Fn(usize) -> f64,
     s: usize,
-    xs: &[f64],
-    ys: &[f64],
+    motion_px: f64,
 ) -> (Vec<f64>, Vec<f64>, f64) {
     let m: Vec<f64> = raw
         .iter()
@@ -863,9 +873,7 @@ fn depth_data(
         })
         .collect();
     let bp = bppu(s + raw.len() / 2);
-    let raw_pow = 0.5 * (second_difference_power(xs) + second_difference_power(ys));
-    let motion = (raw_pow - 6.0 * nv).max(0.02 * nv) / (bp * bp);
-    (m, sigma, motion)
+    (m, sigma, motion_px / (bp * bp))
 }
 
 /// The bone from `p` to `j` at frame f, where it can be solved: as clicked (pixels) and in the
