@@ -32,6 +32,19 @@ pub struct Hinge {
     /// The body's forward direction (rest coordinates, unit) when known: a hip or shoulder
     /// hardly swings the upper bone behind the body.
     pub front: Option<DVec3>,
+    /// Away from the body's middle at the upper bone's start (rest coordinates), when the body's
+    /// forward and up are known: an upper bone hardly crosses under or through the body.
+    pub outward: Option<Outward>,
+}
+
+/// The outward direction of a limb ([`Hinge::outward`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outward {
+    /// Unit, across the body's forward and up directions (rest coordinates).
+    pub dir: DVec3,
+    /// An arm crosses to the body's other side in front of the chest only (hugging, reaching
+    /// across); a thigh does not cross far under the body at all.
+    pub in_front_only: bool,
 }
 
 /// The two bones leaving `joint` ([`Skeleton::rigid_children`]) least in line, when they are at
@@ -97,6 +110,17 @@ pub fn hinges(skel: &Skeleton) -> Vec<Hinge> {
     // The body's forward comes from its feet either way (a plugin does not declare it).
     let (found, front) = found_hinges(skel);
     let sides = if declared.is_empty() { found } else { declared };
+    let rest = skel.rest_positions();
+    // The body's up: against its thighs (the upper bones of the hinges that fold backward).
+    let up = front.and_then(|f| {
+        let down: DVec3 = sides
+            .iter()
+            .filter(|(_, side)| side.dot(f) < 0.0)
+            .map(|&(j, _)| skel.joints[j].offset.normalize_or_zero())
+            .sum();
+        let down = down - down.dot(f) * f;
+        (down.length() > 0.0 && down.is_finite()).then(|| -down.normalize())
+    });
     let mut out = Vec::new();
     for (j, side) in sides {
         let (Some(p), true) = (skel.joints[j].parent, side.is_finite()) else {
@@ -109,8 +133,17 @@ pub fn hinges(skel: &Skeleton) -> Vec<Hinge> {
         if frames.is_empty() {
             continue;
         }
+        let outward = front.zip(up).and_then(|(f, u)| {
+            let o = rest[p] - rest[0];
+            let o = o - o.dot(f) * f - o.dot(u) * u;
+            (o.length() > 1e-6 * skel.rest_span()).then(|| Outward {
+                dir: o.normalize(),
+                in_front_only: side.dot(f) > 0.0,
+            })
+        });
         for c in skel.children(j).filter(|&c| skel.bone_length(c) > 0.0) {
             out.push(Hinge {
+                outward,
                 joint: j,
                 lower: c,
                 frames: frames.clone(),
@@ -287,6 +320,40 @@ pub fn wrong_side_cost(c: f64, margin: f64) -> f64 {
     }
 }
 
+/// Weight of the prior that a thigh does not cross under the body ([`wrong_side_cost`] of its
+/// cosine with the leg's outward direction), as the hinge prior's. On the accuracy benchmark (16
+/// December, ten seeds, first-frame bits, 1 px, the arms' prior off): none 63.7 mm; weight 1
+/// 61.2, 3 60.2 (margin 0.3), 10 60.1 (margin 0.3), 10 60.1 (margin 0.35).
+pub const LEG_OUT_WEIGHT: f64 = 10.0;
+/// How far across (cosine with the outward direction) a thigh may swing for free: a hip adducts
+/// some 20 degrees (the benchmark's walks reach 0.39 in 28 frames of 8000).
+pub const LEG_OUT_MARGIN: f64 = 0.35;
+/// Weight of the prior that an upper arm does not cross to the body's other side behind the
+/// front of the chest (through the torso), as the hinge prior's. On the benchmark as
+/// [`LEG_OUT_WEIGHT`], with the legs' prior on: none 60.2 mm, 1 52.3, 3 52.2, 10 52.2.
+pub const ARM_OUT_WEIGHT: f64 = 3.0;
+/// How far across an upper arm may point for free anywhere (the motions' arms: 0.21 at most
+/// unless in front of the chest).
+pub const ARM_OUT_MARGIN: f64 = 0.2;
+/// An upper arm whose cosine with the forward direction is at least this is in front of the
+/// chest, free to cross (reaching across, hugging); below [`ARM_CROSS_COSTS`] the prior is whole.
+pub const ARM_CROSS_FREE: f64 = 0.5;
+/// See [`ARM_CROSS_FREE`].
+pub const ARM_CROSS_COSTS: f64 = 0.2;
+
+/// The cost (before the bone's squared length and the prior gain) of an upper bone's reading
+/// whose cosines with the limb's outward direction and the body's forward are `c_out` and
+/// `c_front`: a thigh pointing across under the body beyond [`LEG_OUT_MARGIN`]; an upper arm
+/// pointing across beyond [`ARM_OUT_MARGIN`] while not in front of the chest (through the torso).
+pub fn crossing_cost(outward: &Outward, c_out: f64, c_front: f64) -> f64 {
+    if outward.in_front_only {
+        let behind = (ARM_CROSS_FREE - c_front) / (ARM_CROSS_FREE - ARM_CROSS_COSTS);
+        ARM_OUT_WEIGHT * behind.clamp(0.0, 1.0) * wrong_side_cost(c_out, ARM_OUT_MARGIN)
+    } else {
+        LEG_OUT_WEIGHT * wrong_side_cost(c_out, LEG_OUT_MARGIN)
+    }
+}
+
 /// The joints whose frame may carry bone `j`'s rest direction ([`frame_joints`] from its start,
 /// leaving out those it is itself a rigid bone of: there its sibling group decides).
 pub fn rest_frames(skel: &Skeleton, j: usize) -> Vec<usize> {
@@ -357,5 +424,57 @@ mod tests {
         );
         // Bones in line give no turn.
         assert!(frame_rotation(&skel, pair, a, a).is_none());
+    }
+
+    #[test]
+    fn limbs_point_outward_from_the_middle_of_the_body() {
+        let human = load_skeleton("human").unwrap();
+        let dab = crate::skeleton::bvh::parse(include_str!("../../tests/data/dab.bvh"), "dab.bvh")
+            .unwrap()
+            .skeleton;
+        for skel in [&human, &dab] {
+            let rest = skel.rest_positions();
+            let h = hinges(skel);
+            let (mut legs, mut arms) = (0, 0);
+            for h in &h {
+                let o = h.outward.unwrap();
+                let front = h.front.unwrap();
+                assert!(o.dir.dot(front).abs() < 1e-9);
+                // Outward: the way the limb's root sits from the middle.
+                let p = skel.joints[h.joint].parent.unwrap();
+                assert!(o.dir.dot(rest[p] - rest[0]) > 0.0, "{}", skel.name(h.joint));
+                assert_eq!(o.in_front_only, h.side.dot(front) > 0.0);
+                if o.in_front_only {
+                    arms += 1;
+                } else {
+                    legs += 1;
+                }
+            }
+            assert_eq!((legs, arms), (2, 2));
+        }
+    }
+
+    #[test]
+    fn an_arm_crosses_the_body_only_in_front_of_it() {
+        let leg = Outward {
+            dir: DVec3::X,
+            in_front_only: false,
+        };
+        let arm = Outward {
+            dir: DVec3::X,
+            in_front_only: true,
+        };
+        // Straight down, or out to the side: free.
+        for o in [leg, arm] {
+            assert_eq!(crossing_cost(&o, 0.0, 0.0), 0.0);
+            assert_eq!(crossing_cost(&o, 0.9, -0.2), 0.0);
+        }
+        // Across, 45 degrees: a thigh under the body costs wherever it points, an arm only when
+        // it is not in front of the chest.
+        let across = -std::f64::consts::FRAC_1_SQRT_2;
+        assert!(crossing_cost(&leg, across, 0.7) > 0.0);
+        assert!(crossing_cost(&arm, across, 0.0) > 0.0);
+        assert_eq!(crossing_cost(&arm, across, 0.7), 0.0);
+        assert!(crossing_cost(&arm, across, 0.3) < crossing_cost(&arm, across, 0.0));
     }
 }

@@ -29,8 +29,8 @@ use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, 
 use super::infer::{infer_signs_stacked, OrderWeights};
 use super::par::{map_chunks, run_graph};
 use super::prior::{
-    frame_rotation, hinge_side, hinges, pair_misfit, reading_cos, rest_dir, rest_frames,
-    rigid_pair, wrong_side_cost, Hinge,
+    crossing_cost, frame_rotation, hinge_side, hinges, pair_misfit, reading_cos, rest_dir,
+    rest_frames, rigid_pair, wrong_side_cost, Hinge, Outward,
 };
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair};
@@ -459,6 +459,10 @@ pub fn solve_shot_with_tracks(
                     .iter()
                     .find(|h| h.joint == j)
                     .and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
+                outward: hinges
+                    .iter()
+                    .find(|h| h.joint == j)
+                    .and_then(|h| Some((h.front?, h.outward?, body.first_of(&h.frames)?))),
                 rest: body.first_of(&rest_cands[j]),
                 gain,
             };
@@ -577,6 +581,9 @@ struct BonePriors<'a> {
     hinge: Option<HingeInput<'a>>,
     /// The bone is a hinge's upper bone: the body's forward direction (rest pose) and its turns.
     front: Option<(DVec3, Turns<'a>)>,
+    /// The bone is a hinge's upper bone: the body's forward, the limb's outward (rest pose) and
+    /// the turns.
+    outward: Option<(DVec3, Outward, Turns<'a>)>,
     /// The turns of the body part that carries the bone's rest direction.
     rest: Option<Turns<'a>>,
     /// Multiplies every prior's weight ([`prior_gain`]).
@@ -767,6 +774,16 @@ fn solve_bone(
                 let c = reading_cos(plane[k], depth_abs[k], rot * fw);
                 for (p, c) in pr.iter_mut().zip(c) {
                     *p += priors.gain * FRONT_WEIGHT * r * r * wrong_side_cost(c, FRONT_MARGIN);
+                }
+            }
+        }
+        if let Some((fw, ow, rots)) = priors.outward {
+            for (k, pr) in prior.iter_mut().enumerate() {
+                let Some(rot) = rots[s + k] else { continue };
+                let c = reading_cos(plane[k], depth_abs[k], rot * ow.dir);
+                let cf = reading_cos(plane[k], depth_abs[k], rot * fw);
+                for side in 0..2 {
+                    pr[side] += priors.gain * r * r * crossing_cost(&ow, c[side], cf[side]);
                 }
             }
         }
