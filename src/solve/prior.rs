@@ -35,6 +35,10 @@ pub struct Hinge {
     /// Away from the body's middle at the upper bone's start (rest coordinates), when the body's
     /// forward and up are known: an upper bone hardly crosses under or through the body.
     pub outward: Option<Outward>,
+    /// For a knee: the tangent of the widest angle its fold may turn from the side, as the
+    /// thigh twists (a hip turns some 45 degrees; [`KNEE_WEDGE`]). `None` for an elbow: a
+    /// shoulder twists the upper arm too far for a wedge to say anything.
+    pub wedge: Option<f64>,
 }
 
 /// The outward direction of a limb ([`Hinge::outward`]).
@@ -142,8 +146,10 @@ pub fn hinges(skel: &Skeleton) -> Vec<Hinge> {
             })
         });
         for c in skel.children(j).filter(|&c| skel.bone_length(c) > 0.0) {
+            let knee = front.is_some_and(|f| f.dot(side) < 0.0);
             out.push(Hinge {
                 outward,
+                wedge: knee.then_some(KNEE_WEDGE),
                 joint: j,
                 lower: c,
                 frames: frames.clone(),
@@ -341,6 +347,37 @@ pub const ARM_CROSS_FREE: f64 = 0.5;
 /// See [`ARM_CROSS_FREE`].
 pub const ARM_CROSS_COSTS: f64 = 0.2;
 
+/// [`Hinge::wedge`] of a knee: 45 degrees. Motion capture knees fold within 43 degrees of the
+/// side carried without twist (the benchmark's three motions, folds over 11 degrees: 99 % within
+/// 36); of the knees' wrong readings, half fold further than 47. On the accuracy benchmark (16
+/// December, ten seeds, first-frame bits, 1 px): none 52.2 mm; 45 degrees, weight 10, margin 0.1
+/// 48.9 (35 degrees 48.5, 56 degrees 49.5; weight 1 49.8, 3 49.4, 30 48.8).
+pub const KNEE_WEDGE: f64 = 1.0;
+/// Weight of the sideways fold's cost ([`sideways_cost`]), as the hinge prior's.
+pub const WEDGE_WEIGHT: f64 = 10.0;
+/// How far (sine) a knee may fold beyond its wedge for free.
+pub const WEDGE_MARGIN: f64 = 0.1;
+
+/// The cost (before the bone's squared length and the prior gain) of a lower bone's reading `l`
+/// that folds sideways from the upper bone `upper` (both need not be unit): the fold's part
+/// across the hinge's `side` beyond `tan` times its part along it, and [`WEDGE_MARGIN`].
+pub fn sideways_cost(l: DVec3, upper: DVec3, side: DVec3, tan: f64) -> f64 {
+    let (l, u, s) = (
+        l.normalize_or_zero(),
+        upper.normalize_or_zero(),
+        side.normalize_or_zero(),
+    );
+    let fold = l - l.dot(u) * u;
+    let along = fold.dot(s);
+    let across = (fold - along * s).length();
+    let v = (across - tan * along.max(0.0) - WEDGE_MARGIN).max(0.0);
+    if v.is_finite() {
+        WEDGE_WEIGHT * v * v
+    } else {
+        0.0
+    }
+}
+
 /// The cost (before the bone's squared length and the prior gain) of an upper bone's reading
 /// whose cosines with the limb's outward direction and the body's forward are `c_out` and
 /// `c_front`: a thigh pointing across under the body beyond [`LEG_OUT_MARGIN`]; an upper arm
@@ -405,6 +442,21 @@ mod tests {
         let side = hinge_side(&skel, knee, turn, turn * up);
         let cost = |l: DVec3| wrong_side_cost(l.normalize().dot(side), 0.0);
         assert!(cost(turn * back) == 0.0 && cost(back) > 0.2);
+        // The shin folding sideways (the side is -z): costs; back and a little aside: free.
+        let down = DVec3::NEG_Y;
+        let side = hinge_side(&skel, knee, rot, down);
+        let tan = knee.wedge.unwrap();
+        let aside = DVec3::new(0.5, -1.0, 0.0);
+        let back_aside = DVec3::new(0.2, -1.0, -0.4);
+        assert!(sideways_cost(aside, down, side, tan) > 0.1);
+        assert_eq!(sideways_cost(back_aside, down, side, tan), 0.0);
+        assert_eq!(sideways_cost(down, down, side, tan), 0.0);
+        // Elbows have no wedge.
+        let elbow = h
+            .iter()
+            .find(|h| skel.name(h.joint) == "LeftElbow")
+            .unwrap();
+        assert_eq!(elbow.wedge, None);
     }
 
     #[test]

@@ -30,7 +30,7 @@ use super::infer::{infer_signs_stacked, OrderWeights};
 use super::par::{map_chunks, run_graph};
 use super::prior::{
     crossing_cost, frame_rotation, hinge_side, hinges, pair_misfit, reading_cos, rest_dir,
-    rest_frames, rigid_pair, wrong_side_cost, Hinge, Outward,
+    rest_frames, rigid_pair, sideways_cost, wrong_side_cost, Hinge, Outward,
 };
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair};
@@ -765,6 +765,12 @@ fn solve_bone(
                 let c = reading_cos(plane[k], depth_abs[k], side);
                 for (p, c) in pr.iter_mut().zip(c) {
                     *p += priors.gain * HINGE_WEIGHT * r * r * wrong_side_cost(c, HINGE_MARGIN);
+                }
+                if let Some(tan) = h.hinge.wedge {
+                    for (sign, p) in [1.0, -1.0].iter().zip(pr.iter_mut()) {
+                        let l = DVec3::new(plane[k].x, plane[k].y, sign * depth_abs[k]);
+                        *p += priors.gain * r * r * sideways_cost(l, up, side, tan);
+                    }
                 }
             }
         }
