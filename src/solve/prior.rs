@@ -347,6 +347,28 @@ pub const ARM_CROSS_FREE: f64 = 0.5;
 /// See [`ARM_CROSS_FREE`].
 pub const ARM_CROSS_COSTS: f64 = 0.2;
 
+/// Weight of a hinge prior's cost (the squared sine of a fold to the wrong side beyond
+/// [`HINGE_MARGIN`], times the bone's squared length) against the squared jerk of the depth.
+pub const HINGE_WEIGHT: f64 = 1.0;
+/// How far (sine of the angle) a lower bone may fold to the wrong side for free: the hinge's
+/// side is carried to the frame without the upper bone's twist, and a real elbow has some.
+pub const HINGE_MARGIN: f64 = 0.15;
+
+/// What a hinge's prior costs the two readings (near: depth `+a`, far: `-a`) of its lower bone
+/// drawn `q`, with the upper bone `upper` and the hinge's side in this frame `side`
+/// ([`hinge_side`]), before the bone's squared length and the prior gain: a fold to the wrong
+/// side beyond [`HINGE_MARGIN`], and for a knee a fold out of its wedge ([`sideways_cost`]).
+pub fn fold_costs(hinge: &Hinge, q: DVec2, a: f64, upper: DVec3, side: DVec3) -> [f64; 2] {
+    let c = reading_cos(q, a, side);
+    let mut out = c.map(|c| HINGE_WEIGHT * wrong_side_cost(c, HINGE_MARGIN));
+    if let Some(tan) = hinge.wedge {
+        for (o, sign) in out.iter_mut().zip([1.0, -1.0]) {
+            *o += sideways_cost(DVec3::new(q.x, q.y, sign * a), upper, side, tan);
+        }
+    }
+    out
+}
+
 /// [`Hinge::wedge`] of a knee: 45 degrees. Motion capture knees fold within 43 degrees of the
 /// side carried without twist (the benchmark's three motions, folds over 11 degrees: 99 % within
 /// 36); of the knees' wrong readings, half fold further than 47. On the accuracy benchmark (16
@@ -457,6 +479,19 @@ mod tests {
             .find(|h| skel.name(h.joint) == "LeftElbow")
             .unwrap();
         assert_eq!(elbow.wedge, None);
+        // Both costs of a shin's two readings at once: drawn down and aside, read toward the
+        // viewer (+z, forward: the wrong side) or away (back, within the wedge).
+        let q = glam::DVec2::new(0.1, -0.3);
+        let costs = fold_costs(knee, q, 0.2, down, side);
+        assert!(costs[0] > 0.1 && costs[1] == 0.0, "{costs:?}");
+        // Drawn far aside: both readings fold out of the knee's wedge, the wrong side's more.
+        let q = glam::DVec2::new(0.3, -0.3);
+        let costs = fold_costs(knee, q, 0.05, down, side);
+        assert!(costs[1] > 0.0 && costs[0] > costs[1], "{costs:?}");
+        // An elbow only pays for the wrong side.
+        let e_side = hinge_side(&skel, elbow, rot, down);
+        let costs = fold_costs(elbow, q, 0.05, down, e_side);
+        assert!(costs[0] == 0.0 || costs[1] == 0.0, "{costs:?}");
     }
 
     #[test]

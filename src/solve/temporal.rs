@@ -29,8 +29,8 @@ use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, 
 use super::infer::{infer_signs_stacked, OrderWeights};
 use super::par::{map_chunks, run_graph};
 use super::prior::{
-    crossing_cost, frame_rotation, hinge_side, hinges, pair_misfit, reading_cos, rest_dir,
-    rest_frames, rigid_pair, sideways_cost, wrong_side_cost, Hinge, Outward,
+    crossing_cost, fold_costs, frame_rotation, hinge_side, hinges, pair_misfit, reading_cos,
+    rest_dir, rest_frames, rigid_pair, wrong_side_cost, Hinge, Outward,
 };
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair};
@@ -402,6 +402,10 @@ pub fn solve_shot_with_tracks(
             }
             Piece::Bone(j) => [
                 index(Piece::Drawing(j)),
+                hinges
+                    .iter()
+                    .find(|h| h.joint == j)
+                    .and_then(|h| index(Piece::Drawing(h.lower))),
                 group_of[j].and_then(|g| index(Piece::Group(g))),
                 index(Piece::Bone(parent(j))),
             ]
@@ -464,6 +468,13 @@ pub fn solve_shot_with_tracks(
                     .find(|h| h.joint == j)
                     .and_then(|h| Some((h.front?, h.outward?, body.first_of(&h.frames)?))),
                 rest: body.first_of(&rest_cands[j]),
+                child: hinges.iter().find(|h| h.joint == j).and_then(|h| {
+                    Some(ChildInput {
+                        hinge: h,
+                        lower: finished(&drawings[h.lower]).as_slice(),
+                        rot: body.first_of(&h.frames)?,
+                    })
+                }),
                 gain,
             };
             let o = solve_bone(input, params, j, parent_z, hint, drawing, &priors);
@@ -572,6 +583,14 @@ struct HingeInput<'a> {
     rot: Turns<'a>,
 }
 
+/// A hinge on the bone's child ([`BonePriors::child`]): the lower bone's drawing and, per frame,
+/// the rotation of the body part that carries the hinge's side.
+struct ChildInput<'a> {
+    hinge: &'a Hinge,
+    lower: &'a [Option<(DVec2, DVec2)>],
+    rot: Turns<'a>,
+}
+
 /// Per frame, the rotation from the rest pose of a body part ([`BodyFrames`]).
 type Turns<'a> = &'a [Option<DMat3>];
 
@@ -586,6 +605,11 @@ struct BonePriors<'a> {
     outward: Option<(DVec3, Outward, Turns<'a>)>,
     /// The turns of the body part that carries the bone's rest direction.
     rest: Option<Turns<'a>>,
+    /// The bone is a hinge's upper bone: the lower bone's drawing, and the turns. Each reading of
+    /// this bone pays what the better reading of the lower bone would pay its hinge prior then
+    /// ([`CHILD_WEIGHT`]): a thigh read the wrong way often leaves no shin reading that folds
+    /// backward within the knee's wedge.
+    child: Option<ChildInput<'a>>,
     /// Multiplies every prior's weight ([`prior_gain`]).
     gain: f64,
 }
@@ -615,15 +639,15 @@ pub const PRIOR_GAIN_FLOOR: f64 = 0.03;
 /// [`prior_gain`] at most.
 pub const PRIOR_GAIN_CAP: f64 = 8.0;
 
-/// Weight of a hinge prior's cost (the squared sine of a fold to the wrong side beyond
-/// [`HINGE_MARGIN`], times the bone's squared length) against the squared jerk of the depth.
-pub const HINGE_WEIGHT: f64 = 1.0;
-/// How far (sine of the angle) a lower bone may fold to the wrong side for free: the hinge's
-/// side is carried to the frame without the upper bone's twist, and a real elbow has some.
-pub const HINGE_MARGIN: f64 = 0.15;
+/// Weight of the lower bone's hinge prior on its upper bone's readings ([`BonePriors::child`]),
+/// against the hinge prior's own. On the accuracy benchmark (16 December, ten seeds,
+/// first-frame bits, 1 px): none 48.9 mm, 1 46.9, 3 46.3, 10 47.0, 30 49.1; with 3, exact clicks
+/// 10.1 to 8.8 mm, 2 px 67.0 to 66.1.
+pub const CHILD_WEIGHT: f64 = 3.0;
 
 /// Weight of the prior that an upper bone (thigh, upper arm) does not point behind the body
-/// ([`wrong_side_cost`] of its cosine with the forward direction), as [`HINGE_WEIGHT`].
+/// ([`wrong_side_cost`] of its cosine with the forward direction), as the hinge prior's
+/// ([`super::prior::HINGE_WEIGHT`]).
 pub const FRONT_WEIGHT: f64 = 1.0;
 /// How far behind the body (cosine with the forward direction) an upper bone may point for free:
 /// a thigh or an arm swings back some 30 degrees.
@@ -762,15 +786,9 @@ fn solve_bone(
                     continue;
                 };
                 let side = hinge_side(skel, h.hinge, rot, up);
-                let c = reading_cos(plane[k], depth_abs[k], side);
-                for (p, c) in pr.iter_mut().zip(c) {
-                    *p += priors.gain * HINGE_WEIGHT * r * r * wrong_side_cost(c, HINGE_MARGIN);
-                }
-                if let Some(tan) = h.hinge.wedge {
-                    for (sign, p) in [1.0, -1.0].iter().zip(pr.iter_mut()) {
-                        let l = DVec3::new(plane[k].x, plane[k].y, sign * depth_abs[k]);
-                        *p += priors.gain * r * r * sideways_cost(l, up, side, tan);
-                    }
+                let costs = fold_costs(h.hinge, plane[k], depth_abs[k], up, side);
+                for (p, c) in pr.iter_mut().zip(costs) {
+                    *p += priors.gain * r * r * c;
                 }
             }
         }
@@ -790,6 +808,33 @@ fn solve_bone(
                 let cf = reading_cos(plane[k], depth_abs[k], rot * fw);
                 for side in 0..2 {
                     pr[side] += priors.gain * r * r * crossing_cost(&ow, c[side], cf[side]);
+                }
+            }
+        }
+        if let Some(ChildInput {
+            hinge: h,
+            lower,
+            rot: rots,
+        }) = priors.child
+        {
+            let rl = skel.bone_length(h.lower);
+            for (k, pr) in prior.iter_mut().enumerate() {
+                let f = s + k;
+                let (Some(rot), Some((_, pl))) = (rots[f], lower[f]) else {
+                    continue;
+                };
+                let al = bone_depth(rl, pl.length()).0;
+                let user = frames[f].depth.get(h.lower).copied().flatten();
+                for (p, sign) in pr.iter_mut().zip([1.0, -1.0]) {
+                    let up = DVec3::new(plane[k].x, plane[k].y, sign * depth_abs[k]);
+                    let costs = fold_costs(h, pl, al, up, hinge_side(skel, h, rot, up));
+                    // The better of the lower bone's readings (the user's, when set).
+                    let best = match user {
+                        Some(Depth::Near) => costs[0],
+                        Some(Depth::Far) => costs[1],
+                        None => costs[0].min(costs[1]),
+                    };
+                    *p += priors.gain * CHILD_WEIGHT * rl * rl * best;
                 }
             }
         }
