@@ -281,27 +281,46 @@ pub fn frame_rotation(skel: &Skeleton, pair: (usize, usize), a: DVec3, b: DVec3)
     r.is_finite().then_some(r)
 }
 
-/// `v` turned by the rotation that takes direction `from` to `to` the shortest way (Rodrigues'
-/// formula without angles; unchanged when the two are opposite or either is zero).
-fn swing(from: DVec3, to: DVec3, v: DVec3) -> DVec3 {
-    let (a, b) = (from.normalize_or_zero(), to.normalize_or_zero());
-    let k = a.cross(b);
-    let c = a.dot(b);
-    if c <= -1.0 + 1e-12 || a == DVec3::ZERO || b == DVec3::ZERO {
-        return v;
+/// A hinge carried to a frame by the body's turn ([`hinge_side`]): the upper bone's rest
+/// direction (unit, or zero) and the side, both turned. Worked out once per frame for every
+/// reading of the upper bone.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HingeTurn {
+    from: DVec3,
+    side: DVec3,
+}
+
+impl HingeTurn {
+    pub fn new(skel: &Skeleton, hinge: &Hinge, rot: DMat3) -> HingeTurn {
+        HingeTurn {
+            from: (rot * skel.joints[hinge.joint].offset).normalize_or_zero(),
+            side: rot * hinge.side,
+        }
     }
-    let kv = k.cross(v);
-    v + kv + k.cross(kv) / (1.0 + c)
+
+    /// The hinge's side across the upper bone whose direction is the unit (or zero) `u`: the
+    /// turned side swung the shortest way from the rest direction to `u` (Rodrigues' formula
+    /// without angles; unswung when the two are opposite or either is zero), without its part
+    /// along `u`.
+    pub fn side_for(&self, u: DVec3) -> DVec3 {
+        let (a, v) = (self.from, self.side);
+        let c = a.dot(u);
+        let s = if c <= -1.0 + 1e-12 || a == DVec3::ZERO || u == DVec3::ZERO {
+            v
+        } else {
+            let k = a.cross(u);
+            let kv = k.cross(v);
+            v + kv + k.cross(kv) / (1.0 + c)
+        };
+        s - s.dot(u) * u
+    }
 }
 
 /// The hinge's side in a frame, across the upper bone: a reading `l` of the lower bone folds
 /// toward it by `l^ . side` (the sine of the fold angle, negative the wrong way). `upper` is the
 /// upper bone in this frame, `rot` the frame joint's rotation from the rest pose.
 pub fn hinge_side(skel: &Skeleton, hinge: &Hinge, rot: DMat3, upper: DVec3) -> DVec3 {
-    let rest_upper = rot * skel.joints[hinge.joint].offset;
-    let side = swing(rest_upper, upper, rot * hinge.side);
-    let u = upper.normalize_or_zero();
-    side - side.dot(u) * u
+    HingeTurn::new(skel, hinge, rot).side_for(upper.normalize_or_zero())
 }
 
 /// The cosines with `w` of a bone's two readings: drawn `q` (picture plane), depth magnitude
@@ -359,11 +378,27 @@ pub const HINGE_MARGIN: f64 = 0.15;
 /// ([`hinge_side`]), before the bone's squared length and the prior gain: a fold to the wrong
 /// side beyond [`HINGE_MARGIN`], and for a knee a fold out of its wedge ([`sideways_cost`]).
 pub fn fold_costs(hinge: &Hinge, q: DVec2, a: f64, upper: DVec3, side: DVec3) -> [f64; 2] {
-    let c = reading_cos(q, a, side);
+    let n = (q.length_squared() + a * a).sqrt();
+    if !(n > 0.0 && n.is_finite()) {
+        return [0.0; 2];
+    }
+    // Both readings' cosines with the side (as [`reading_cos`]) and, for a wedge, with the upper
+    // bone and the unit side: the fold across the side is what the two leave of a unit vector
+    // (the side is across the upper bone).
+    let dots = |w: DVec3| {
+        let xy = q.x * w.x + q.y * w.y;
+        [(xy + a * w.z) / n, (xy - a * w.z) / n]
+    };
+    let c = dots(side);
     let mut out = c.map(|c| HINGE_WEIGHT * wrong_side_cost(c, HINGE_MARGIN));
     if let Some(tan) = hinge.wedge {
-        for (o, sign) in out.iter_mut().zip([1.0, -1.0]) {
-            *o += sideways_cost(DVec3::new(q.x, q.y, sign * a), upper, side, tan);
+        let (cu, cs) = (
+            dots(upper.normalize_or_zero()),
+            dots(side.normalize_or_zero()),
+        );
+        for k in 0..2 {
+            let across = (1.0 - cu[k] * cu[k] - cs[k] * cs[k]).max(0.0).sqrt();
+            out[k] += wedge_cost(across, cs[k], tan);
         }
     }
     out
@@ -391,7 +426,11 @@ pub fn sideways_cost(l: DVec3, upper: DVec3, side: DVec3, tan: f64) -> f64 {
     );
     let fold = l - l.dot(u) * u;
     let along = fold.dot(s);
-    let across = (fold - along * s).length();
+    wedge_cost((fold - along * s).length(), along, tan)
+}
+
+/// [`sideways_cost`] of a fold whose parts across and along the side are `across`, `along`.
+fn wedge_cost(across: f64, along: f64, tan: f64) -> f64 {
     let v = (across - tan * along.max(0.0) - WEDGE_MARGIN).max(0.0);
     if v.is_finite() {
         WEDGE_WEIGHT * v * v

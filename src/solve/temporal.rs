@@ -30,7 +30,7 @@ use super::infer::{infer_signs_stacked, OrderWeights};
 use super::par::{map_chunks, run_graph};
 use super::prior::{
     crossing_cost, fold_costs, frame_rotation, hinge_side, hinges, pair_misfit, reading_cos,
-    rest_dir, rest_frames, rigid_pair, wrong_side_cost, Hinge, Outward,
+    rest_dir, rest_frames, rigid_pair, wrong_side_cost, Hinge, HingeTurn, Outward,
 };
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair};
@@ -825,9 +825,17 @@ fn solve_bone(
                 };
                 let al = bone_depth(rl, pl.length()).0;
                 let user = frames[f].depth.get(h.lower).copied().flatten();
+                let turn = HingeTurn::new(skel, h, rot);
+                // The two readings of this bone, unit.
+                let n = (plane[k].length_squared() + depth_abs[k] * depth_abs[k]).sqrt();
+                let inv = if n > 0.0 && n.is_finite() {
+                    1.0 / n
+                } else {
+                    0.0
+                };
                 for (p, sign) in pr.iter_mut().zip([1.0, -1.0]) {
-                    let up = DVec3::new(plane[k].x, plane[k].y, sign * depth_abs[k]);
-                    let costs = fold_costs(h, pl, al, up, hinge_side(skel, h, rot, up));
+                    let up = DVec3::new(plane[k].x, plane[k].y, sign * depth_abs[k]) * inv;
+                    let costs = fold_costs(h, pl, al, up, turn.side_for(up));
                     // The better of the lower bone's readings (the user's, when set).
                     let best = match user {
                         Some(Depth::Near) => costs[0],
