@@ -621,8 +621,10 @@ struct BonePriors<'a> {
 /// same gain for every prior): exact clicks 30.4 mm with none, 13.4 at 0.02, 14.5 at 0.05, 19.2
 /// at 1; 0.25 px 42.3 mm at 0.3, 43.2 at 1; 0.5 px 50.8 at 1, 51.0 at 4, 55.6 at 0.1; 1 px (ten
 /// seeds) 67.0 at 1, 65.9 at 4, 66.1 at 8; 2 px 84.9 at 1, 81.1 at 4, 80.7 at 8. The curve
-/// `4 v^1.5` (v the noise relative to a 500 px figure) passes through these, between a floor
-/// and a cap.
+/// `4 v^1.5` (v the noise relative to a 500 px figure) passed through these, between a floor
+/// and a cap. With the limb priors of 16 December the priors pay at a higher gain (ten seeds,
+/// 1 px: 2 47.6 mm, 4 46.3, 6 46.3, 10 45.3, 12 45.1, 16 44.9, 30 45.1; 2 px with `12 v^1.5`
+/// capped at 16 or 40: 65.7-65.8 against 66.1; 0.25 px 27.6 against 27.4): `12 v^1.5`.
 pub fn prior_gain(noise_px: f64, span_px: f64) -> f64 {
     let v = if span_px > 0.0 && span_px.is_finite() && noise_px.is_finite() {
         noise_px.max(0.0) * 500.0 / span_px
@@ -633,11 +635,11 @@ pub fn prior_gain(noise_px: f64, span_px: f64) -> f64 {
 }
 
 /// [`prior_gain`] at 1 px on a 500 px figure.
-pub const PRIOR_GAIN_AT_1PX: f64 = 4.0;
+pub const PRIOR_GAIN_AT_1PX: f64 = 12.0;
 /// [`prior_gain`] with exact clicks: a tie-breaker.
 pub const PRIOR_GAIN_FLOOR: f64 = 0.03;
 /// [`prior_gain`] at most.
-pub const PRIOR_GAIN_CAP: f64 = 8.0;
+pub const PRIOR_GAIN_CAP: f64 = 32.0;
 
 /// Weight of the lower bone's hinge prior on its upper bone's readings ([`BonePriors::child`]),
 /// against the hinge prior's own. On the accuracy benchmark (16 December, ten seeds,
