@@ -49,6 +49,8 @@ pub struct Outward {
     /// An arm crosses to the body's other side in front of the chest only (hugging, reaching
     /// across); a thigh does not cross far under the body at all.
     pub in_front_only: bool,
+    /// The body's up (rest coordinates, unit).
+    pub up: DVec3,
 }
 
 /// The two bones leaving `joint` ([`Skeleton::rigid_children`]) least in line, when they are at
@@ -143,6 +145,7 @@ pub fn hinges(skel: &Skeleton) -> Vec<Hinge> {
             (o.length() > 1e-6 * skel.rest_span()).then(|| Outward {
                 dir: o.normalize(),
                 in_front_only: side.dot(f) > 0.0,
+                up: u,
             })
         });
         for c in skel.children(j).filter(|&c| skel.bone_length(c) > 0.0) {
@@ -439,6 +442,47 @@ fn wedge_cost(across: f64, along: f64, tan: f64) -> f64 {
     }
 }
 
+/// The trunk's bones, by end joint: those leaving a joint above an arm's hinge whose rest
+/// direction is up (within 45 degrees; a spine segment, a neck, the start of a collar bone).
+/// A trunk bends forward a long way but backward little ([`trunk_cost`]). With the body's
+/// forward direction (rest coordinates); `None` when the hinges do not give forward and up.
+pub fn trunk_bones(skel: &Skeleton, hinges: &[Hinge]) -> Option<(DVec3, Vec<bool>)> {
+    let front = hinges.iter().find_map(|h| h.front)?;
+    let up = hinges.iter().find_map(|h| h.outward.map(|o| o.up))?;
+    let elbows: Vec<usize> = hinges
+        .iter()
+        .filter(|h| h.outward.is_some_and(|o| o.in_front_only))
+        .map(|h| h.joint)
+        .collect();
+    let trunk = (0..skel.len())
+        .map(|c| {
+            let Some(p) = skel.joints[c].parent else {
+                return false;
+            };
+            let above = elbows.iter().any(|&e| e != p && skel.is_descendant(e, p));
+            let dir = skel.joints[c].offset.normalize_or_zero();
+            above && dir.dot(up) > std::f64::consts::FRAC_1_SQRT_2
+        })
+        .collect();
+    Some((front, trunk))
+}
+
+/// How far (cosine with the forward direction, against the rest pose's) a trunk bone may lean
+/// back for free: some 30 degrees. The benchmark's spines lean back at most 0.26 from their rest
+/// lean; mirrored readings of a hunched zombie's chest lean back by more than 1.
+pub const TRUNK_MARGIN: f64 = 0.5;
+/// Weight of a trunk bone's cost for leaning back beyond [`TRUNK_MARGIN`], as the hinge prior's.
+/// On the accuracy benchmark (16 December, ten seeds, first-frame bits, 1 px): none 45.1 mm;
+/// weight 1 43.3 (weights 0.3 and 3 the same; margins 0.3 43.0, 0.7 43.5); 2 px 65.7 to 64.3;
+/// exact clicks unchanged (8.8).
+pub const TRUNK_WEIGHT: f64 = 1.0;
+
+/// The cost (before the bone's squared length and the prior gain) of a trunk bone's reading whose
+/// cosine with the forward direction is `c` where its rest direction's is `c_rest`.
+pub fn trunk_cost(c: f64, c_rest: f64) -> f64 {
+    TRUNK_WEIGHT * wrong_side_cost(c - c_rest, TRUNK_MARGIN)
+}
+
 /// The cost (before the bone's squared length and the prior gain) of an upper bone's reading
 /// whose cosines with the limb's outward direction and the body's forward are `c_out` and
 /// `c_front`: a thigh pointing across under the body beyond [`LEG_OUT_MARGIN`]; an upper arm
@@ -581,14 +625,53 @@ mod tests {
     }
 
     #[test]
+    fn the_trunk_is_the_spine_neck_and_collars_and_leans_back_little() {
+        let dab = crate::skeleton::bvh::parse(include_str!("../../tests/data/dab.bvh"), "dab.bvh")
+            .unwrap()
+            .skeleton;
+        let (front, trunk) = trunk_bones(&dab, &hinges(&dab)).unwrap();
+        let flagged: Vec<&str> = (0..dab.len())
+            .filter(|&j| trunk[j])
+            .map(|j| dab.name(j))
+            .collect();
+        for n in [
+            "Spine1",
+            "Spine2",
+            "Spine3",
+            "Neck",
+            "LeftShoulder",
+            "RightShoulder",
+        ] {
+            assert!(flagged.contains(&n), "{n} not in {flagged:?}");
+        }
+        for n in [
+            "Head",
+            "LeftArm",
+            "LeftForeArm",
+            "LeftUpLeg",
+            "LeftLeg",
+            "Hips",
+        ] {
+            assert!(!flagged.contains(&n), "{n} in {flagged:?}");
+        }
+        assert!(front.is_normalized());
+        // Leaning forward, upright or a little back: free; far back: costs.
+        assert_eq!(trunk_cost(0.8, 0.1), 0.0);
+        assert_eq!(trunk_cost(-0.2, 0.1), 0.0);
+        assert!(trunk_cost(-0.9, 0.1) > 0.2);
+    }
+
+    #[test]
     fn an_arm_crosses_the_body_only_in_front_of_it() {
         let leg = Outward {
             dir: DVec3::X,
             in_front_only: false,
+            up: DVec3::Y,
         };
         let arm = Outward {
             dir: DVec3::X,
             in_front_only: true,
+            up: DVec3::Y,
         };
         // Straight down, or out to the side: free.
         for o in [leg, arm] {

@@ -30,7 +30,8 @@ use super::infer::{infer_signs_stacked, OrderWeights};
 use super::par::{map_chunks, run_graph};
 use super::prior::{
     crossing_cost, fold_costs, frame_rotation, hinge_side, hinges, pair_misfit, reading_cos,
-    rest_dir, rest_frames, rigid_pair, wrong_side_cost, Hinge, HingeTurn, Outward,
+    rest_dir, rest_frames, rigid_pair, trunk_bones, trunk_cost, wrong_side_cost, Hinge, HingeTurn,
+    Outward,
 };
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair};
@@ -346,6 +347,7 @@ pub fn solve_shot_with_tracks(
         }
     }
     let hinges = hinges(skel);
+    let trunk = trunk_bones(skel, &hinges);
     let body = BodyFrames::new(skel, &groups);
     let rest_cands: Vec<Vec<usize>> = (0..nj).map(|j| rest_frames(skel, j)).collect();
     // A group's stiff members read the frames above it (never its own).
@@ -433,7 +435,8 @@ pub fn solve_shot_with_tracks(
                 .map(|d| d.get().map_or(&[][..], Vec::as_slice))
                 .collect();
             let turns = body.first_of(&group_frames[g]);
-            let _ = hints[g].set(sibling_hints(input, &all, [groups[g]], turns, gain));
+            let trunk = trunk.as_ref().map(|(f, t)| (*f, t.as_slice()));
+            let _ = hints[g].set(sibling_hints(input, &all, [groups[g]], turns, trunk, gain));
         }
         Piece::Frame(k) => {
             let group_hints = finished(&hints[body.groups[k]]);
@@ -468,6 +471,10 @@ pub fn solve_shot_with_tracks(
                     .find(|h| h.joint == j)
                     .and_then(|h| Some((h.front?, h.outward?, body.first_of(&h.frames)?))),
                 rest: body.first_of(&rest_cands[j]),
+                trunk: trunk
+                    .as_ref()
+                    .filter(|t| t.1[j])
+                    .and_then(|t| Some((t.0, body.first_of(&rest_cands[j])?))),
                 child: hinges.iter().find(|h| h.joint == j).and_then(|h| {
                     Some(ChildInput {
                         hinge: h,
@@ -610,6 +617,9 @@ struct BonePriors<'a> {
     /// ([`CHILD_WEIGHT`]): a thigh read the wrong way often leaves no shin reading that folds
     /// backward within the knee's wedge.
     child: Option<ChildInput<'a>>,
+    /// The bone is a trunk bone ([`trunk_bones`]): the body's forward direction (rest pose) and
+    /// the turns.
+    trunk: Option<(DVec3, Turns<'a>)>,
     /// Multiplies every prior's weight ([`prior_gain`]).
     gain: f64,
 }
@@ -848,6 +858,16 @@ fn solve_bone(
                 }
             }
         }
+        if let Some((fw, rots)) = priors.trunk {
+            let c_rest = skel.joints[j].offset.normalize_or_zero().dot(fw);
+            for (k, pr) in prior.iter_mut().enumerate() {
+                let Some(rot) = rots[s + k] else { continue };
+                let c = reading_cos(plane[k], depth_abs[k], rot * fw);
+                for (p, c) in pr.iter_mut().zip(c) {
+                    *p += priors.gain * r * r * trunk_cost(c, c_rest);
+                }
+            }
+        }
         // A stiff bone (a collar bone, a spine segment, a thigh in a walk): one of its two
         // readings stays near its rest direction carried by the body's turn, all through the run.
         if let Some(rots) = priors.rest {
@@ -997,6 +1017,7 @@ fn sibling_hints(
     drawings: &[&[Option<(DVec2, DVec2)>]],
     at: impl IntoIterator<Item = usize>,
     turns: Option<Turns>,
+    trunk: Option<(DVec3, &[bool])>,
     gain: f64,
 ) -> Vec<Vec<Option<Depth>>> {
     let skel = input.skeleton;
@@ -1100,6 +1121,20 @@ fn sibling_hints(
                         })
                         .collect();
                     stiff_prior(&mut prior, &cos, skel.bone_length(c), gain);
+                    // A trunk member (a neck, a collar bone's start) hardly leans back.
+                    if let Some((fw, _)) = trunk.filter(|t| t.1[c]) {
+                        let c_rest = skel.joints[c].offset.normalize_or_zero().dot(fw);
+                        let r = skel.bone_length(c);
+                        for f in s..e {
+                            let (Some(rot), Some((_, q))) = (turns[f], drawings[c][f]) else {
+                                continue;
+                            };
+                            let cf = reading_cos(q, z[(f - s) * k + i], rot * fw);
+                            for side in 0..2 {
+                                prior[f - s][side] += gain * r * r * trunk_cost(cf[side], c_rest);
+                            }
+                        }
+                    }
                 }
             }
             let g = infer_signs_stacked(&z, k, None, 1.0, OrderWeights::JERK, &fixed, &prior);
