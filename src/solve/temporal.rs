@@ -959,17 +959,12 @@ fn depth_data(
         .iter()
         .enumerate()
         .map(|(k, d)| {
-            let bp = bppu(s + k);
-            let dl = d.length() / bp;
-            r * r - dl * dl + 2.0 * nv / (bp * bp)
+            let bp2 = bppu(s + k).powi(2);
+            r * r - d.length_squared() / bp2 + 2.0 * nv / bp2
         })
         .collect();
-    let sigma: Vec<f64> = (0..raw.len())
-        .map(|k| {
-            let bp = bppu(s + k);
-            2.0 * r * (nv / (bp * bp)).sqrt()
-        })
-        .collect();
+    let noise = 2.0 * r * nv.sqrt();
+    let sigma: Vec<f64> = (0..raw.len()).map(|k| noise / bppu(s + k)).collect();
     let bp = bppu(s + raw.len() / 2);
     (m, sigma, motion_px / (bp * bp))
 }
