@@ -370,3 +370,108 @@ fn held_drawings_and_snaps_are_not_blurred() {
     }
     assert!(pose_gap(b) / s.skel.rest_span() * 1700.0 / s.skel.len() as f64 > 150.0);
 }
+
+/// Frames of the human plugin's rest pose with the subtree below `joint` turned by `turn(f)` about
+/// that joint (after the subtree is first turned by `pre`), seen at `yaw` with clicks of `noise`
+/// px; the bits of the first frame given. Returns the frames where `bone` is out of the picture
+/// plane by a fifth of its length and its solved bit there is not the truth.
+fn limb_shot_misses(
+    joint: &str,
+    bone: &str,
+    pre: glam::DMat3,
+    turn: impl Fn(f64) -> glam::DMat3,
+    yaw: f64,
+    noise: f64,
+) -> Vec<usize> {
+    let skel = celcap::skeleton::registry::load_skeleton("human").unwrap();
+    let a = skel.index_of(joint).unwrap();
+    let b = skel.index_of(bone).unwrap();
+    let rest = skel.rest_positions();
+    let n = 60;
+    // Still for 10 frames, turning over 40, held for 10.
+    let worlds: Vec<Vec<DVec3>> = (0..n)
+        .map(|f| {
+            let t = ((f as f64 - 10.0) / 40.0).clamp(0.0, 1.0);
+            let rot = turn(t) * pre;
+            let mut w = rest.clone();
+            for j in 0..skel.len() {
+                if skel.is_descendant(j, a) && j != a {
+                    w[j] = rest[a] + rot * (rest[j] - rest[a]);
+                }
+            }
+            w
+        })
+        .collect();
+    let view = View {
+        camera: OrbitCamera::new(yaw, 0.0),
+        pixels_per_unit: 300.0,
+        center: DVec2::new(960.0, 540.0),
+    };
+    let mut rng = Rng::new(3);
+    let mut obs: Vec<FrameObs> = worlds
+        .iter()
+        .map(|w| observe(&skel, w, &view, noise, &mut rng))
+        .collect();
+    let truth: Vec<Option<Depth>> = obs.iter().map(|o| o.depth[b]).collect();
+    for o in obs.iter_mut().skip(1) {
+        o.depth.iter_mut().for_each(|d| *d = None);
+    }
+    let times: Vec<f64> = (0..n).map(|f| f as f64 / 24.0).collect();
+    let solved = solve_observations(&skel, &obs, &times, &SolveOptions::default()).unwrap();
+    let p = skel.joints[b].parent.unwrap();
+    (0..n)
+        .filter(|&f| {
+            let (q, r) = (to_view(&view, worlds[f][b]), to_view(&view, worlds[f][p]));
+            let out = (q.z - r.z).abs() > 0.2 * skel.bone_length(b);
+            out && Some(solved.solution.bits[f][b]) != truth[f]
+        })
+        .collect()
+}
+
+/// Limbs and trunk leaving the picture plane from a pose in it, where the drawing cannot say
+/// which way: the anatomy decides. A thigh swinging out sideways (seen from the side) is not read
+/// crossing under the body, an arm raised sideways from hanging not through the torso, a trunk
+/// bending forward (seen from the front) not bending back, with exact clicks and at 1 px.
+#[test]
+fn limbs_and_trunk_leave_the_picture_plane_the_way_a_body_can() {
+    use glam::DMat3;
+    let deg = |d: f64| d.to_radians();
+    let cases: [(&str, &str, DMat3, Box<dyn Fn(f64) -> DMat3>, f64); 3] = [
+        // The left thigh out to +x by 35 degrees, seen from the side.
+        (
+            "LeftHip",
+            "LeftKnee",
+            DMat3::IDENTITY,
+            Box::new(move |t| DMat3::from_rotation_z(deg(35.0) * t)),
+            90.0,
+        ),
+        // The left arm hanging, then raised out to +x by 50 degrees, seen from the side.
+        (
+            "LeftShoulder",
+            "LeftElbow",
+            DMat3::from_rotation_z(deg(-90.0)),
+            Box::new(move |t| DMat3::from_rotation_z(deg(50.0) * t)),
+            90.0,
+        ),
+        // The trunk bending forward (+z) by 40 degrees at the spine, seen from the front.
+        (
+            "Spine",
+            "Chest",
+            DMat3::IDENTITY,
+            Box::new(move |t| DMat3::from_rotation_x(deg(40.0) * t)),
+            0.0,
+        ),
+    ];
+    for (joint, bone, pre, turn, yaw) in &cases {
+        // From either side: the readings' order must not decide.
+        for yaw in [*yaw, yaw + 180.0] {
+            for noise in [0.0, 1.0] {
+                let misses = limb_shot_misses(joint, bone, *pre, turn, yaw, noise);
+                assert!(
+                    misses.is_empty(),
+                    "{bone} at yaw {yaw}, {noise} px: wrong in frames {misses:?}"
+                );
+            }
+        }
+    }
+}
