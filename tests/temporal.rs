@@ -435,22 +435,22 @@ fn limb_shot_misses(
 #[test]
 fn limbs_and_trunk_leave_the_picture_plane_the_way_a_body_can() {
     use glam::DMat3;
-    let deg = |d: f64| d.to_radians();
-    let cases: [(&str, &str, DMat3, Box<dyn Fn(f64) -> DMat3>, f64); 3] = [
+    type Turn = fn(f64) -> DMat3;
+    let cases: [(&str, &str, DMat3, Turn, f64); 3] = [
         // The left thigh out to +x by 35 degrees, seen from the side.
         (
             "LeftHip",
             "LeftKnee",
             DMat3::IDENTITY,
-            Box::new(move |t| DMat3::from_rotation_z(deg(35.0) * t)),
+            |t| DMat3::from_rotation_z(35f64.to_radians() * t),
             90.0,
         ),
         // The left arm hanging, then raised out to +x by 50 degrees, seen from the side.
         (
             "LeftShoulder",
             "LeftElbow",
-            DMat3::from_rotation_z(deg(-90.0)),
-            Box::new(move |t| DMat3::from_rotation_z(deg(50.0) * t)),
+            DMat3::from_rotation_z(-90f64.to_radians()),
+            |t| DMat3::from_rotation_z(50f64.to_radians() * t),
             90.0,
         ),
         // The trunk bending forward (+z) by 40 degrees at the spine, seen from the front.
@@ -458,7 +458,7 @@ fn limbs_and_trunk_leave_the_picture_plane_the_way_a_body_can() {
             "Spine",
             "Chest",
             DMat3::IDENTITY,
-            Box::new(move |t| DMat3::from_rotation_x(deg(40.0) * t)),
+            |t| DMat3::from_rotation_x(40f64.to_radians() * t),
             0.0,
         ),
     ];
