@@ -52,7 +52,7 @@ const NOISE_DEAD_ZONE_PX: f64 = 0.35;
 /// The defaults: the click noise is estimated from the shot (0 when the clicks fit the rigid
 /// skeleton exactly), the scale is estimated robustly to that noise, near/far bits the user did
 /// not give are inferred over time, and the 3D pose is the temporal estimate of
-/// [`solve_shot_temporal`] (the per-frame answer when the noise is 0). A user's scale, segment
+/// [`super::solve_shot_temporal`] (the per-frame answer when the noise is 0). A user's scale, segment
 /// factors, bits and smoothing strength always win.
 pub fn solve_observations(
     skeleton: &Skeleton,

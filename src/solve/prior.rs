@@ -8,9 +8,13 @@
 //! ([`frame_rotation`]); the upper bone's own swing away from its rest direction in that frame
 //! then turns the side with it, without twist about the upper bone (a hip or shoulder twists
 //! little, and its twist is not in the drawing). A reading of the lower bone that folds against
-//! the side costs ([`hinge_side`]); a nearly straight joint costs nothing either way. The same
-//! turns carry the body's forward direction (an upper bone hardly points behind the body) and a
-//! stiff bone's rest direction ([`rest_dir`]).
+//! the side costs ([`hinge_side`]); a nearly straight joint costs nothing either way. A knee also
+//! folds within a wedge about its side (the thigh's twist: [`sideways_cost`]); [`fold_costs`] is
+//! what a hinge costs a lower bone's readings, which its upper bone's readings hear of too. The
+//! same turns carry the body's forward direction (an upper bone hardly points behind the body; a
+//! trunk bone hardly leans back: [`trunk_cost`]), a limb's outward direction (a thigh hardly
+//! crosses under the body, an upper arm crosses only in front of the chest: [`crossing_cost`])
+//! and a stiff bone's rest direction ([`rest_dir`]).
 
 use glam::{DMat3, DVec2, DVec3};
 

@@ -471,10 +471,7 @@ pub fn solve_shot_with_tracks(
                     .find(|h| h.joint == j)
                     .and_then(|h| Some((h.front?, h.outward?, body.first_of(&h.frames)?))),
                 rest: body.first_of(&rest_cands[j]),
-                trunk: trunk
-                    .as_ref()
-                    .filter(|t| t.1[j])
-                    .and_then(|t| Some((t.0, body.first_of(&rest_cands[j])?))),
+                trunk: trunk.as_ref().filter(|t| t.1[j]).map(|t| t.0),
                 child: hinges.iter().find(|h| h.joint == j).and_then(|h| {
                     Some(ChildInput {
                         hinge: h,
@@ -617,9 +614,9 @@ struct BonePriors<'a> {
     /// ([`CHILD_WEIGHT`]): a thigh read the wrong way often leaves no shin reading that folds
     /// backward within the knee's wedge.
     child: Option<ChildInput<'a>>,
-    /// The bone is a trunk bone ([`trunk_bones`]): the body's forward direction (rest pose) and
-    /// the turns.
-    trunk: Option<(DVec3, Turns<'a>)>,
+    /// The bone is a trunk bone ([`trunk_bones`]): the body's forward direction (rest pose),
+    /// carried by the turns of [`BonePriors::rest`].
+    trunk: Option<DVec3>,
     /// Multiplies every prior's weight ([`prior_gain`]).
     gain: f64,
 }
@@ -651,7 +648,7 @@ pub const PRIOR_GAIN_FLOOR: f64 = 0.03;
 /// [`prior_gain`] at most.
 pub const PRIOR_GAIN_CAP: f64 = 32.0;
 
-/// Weight of the lower bone's hinge prior on its upper bone's readings ([`BonePriors::child`]),
+/// Weight of the lower bone's hinge prior on its upper bone's readings (`BonePriors::child`),
 /// against the hinge prior's own. On the accuracy benchmark (16 December, ten seeds,
 /// first-frame bits, 1 px): none 48.9 mm, 1 46.9, 3 46.3, 10 47.0, 30 49.1; with 3, exact clicks
 /// 10.1 to 8.8 mm, 2 px 67.0 to 66.1.
@@ -666,7 +663,7 @@ pub const FRONT_WEIGHT: f64 = 1.0;
 pub const FRONT_MARGIN: f64 = 0.3;
 
 /// Weight of the prior that a stiff bone stays near its rest direction in the body's frame
-/// (the squared shortfall of the cosine below [`REST_COS`]), as [`HINGE_WEIGHT`].
+/// (the squared shortfall of the cosine below [`REST_COS`]), as [`super::prior::HINGE_WEIGHT`].
 pub const REST_WEIGHT: f64 = 1.0;
 /// The cosine with its rest direction a stiff bone keeps (60 degrees).
 pub const REST_COS: f64 = 0.5;
@@ -858,7 +855,7 @@ fn solve_bone(
                 }
             }
         }
-        if let Some((fw, rots)) = priors.trunk {
+        if let (Some(fw), Some(rots)) = (priors.trunk, priors.rest) {
             let c_rest = skel.joints[j].offset.normalize_or_zero().dot(fw);
             for (k, pr) in prior.iter_mut().enumerate() {
                 let Some(rot) = rots[s + k] else { continue };
