@@ -664,7 +664,10 @@ pub const FRONT_MARGIN: f64 = 0.3;
 
 /// Weight of the prior that a stiff bone stays near its rest direction in the body's frame
 /// (the squared shortfall of the cosine below [`REST_COS`]), as [`super::prior::HINGE_WEIGHT`].
-pub const REST_WEIGHT: f64 = 1.0;
+/// With the limb and trunk priors (16 December, ten seeds, first-frame bits): 1 px 0.1 43.2 mm,
+/// 0.3 42.9, 0.5 43.1, 1 43.3, 3 44.1; with 0.3 exact clicks 8.8 to 8.5, 2 px 64.3 to 64.0 (the
+/// hinge and front weights at 0.3 or 3: 43.7-44.7, no better than 1).
+pub const REST_WEIGHT: f64 = 0.3;
 /// The cosine with its rest direction a stiff bone keeps (60 degrees).
 pub const REST_COS: f64 = 0.5;
 /// A bone is stiff in a run of frames when one of its readings keeps [`REST_COS`] in this share
