@@ -348,6 +348,10 @@ pub fn solve_shot_with_tracks(
     }
     let hinges = hinges(skel);
     let trunk = trunk_bones(skel, &hinges);
+    // Per joint, the hinge whose upper bone ends there.
+    let upper_of: Vec<Option<&Hinge>> = (0..nj)
+        .map(|j| hinges.iter().find(|h| h.joint == j))
+        .collect();
     let body = BodyFrames::new(skel, &groups);
     let rest_cands: Vec<Vec<usize>> = (0..nj).map(|j| rest_frames(skel, j)).collect();
     // A group's stiff members read the frames above it (never its own).
@@ -404,10 +408,7 @@ pub fn solve_shot_with_tracks(
             }
             Piece::Bone(j) => [
                 index(Piece::Drawing(j)),
-                hinges
-                    .iter()
-                    .find(|h| h.joint == j)
-                    .and_then(|h| index(Piece::Drawing(h.lower))),
+                upper_of[j].and_then(|h| index(Piece::Drawing(h.lower))),
                 group_of[j].and_then(|g| index(Piece::Group(g))),
                 index(Piece::Bone(parent(j))),
             ]
@@ -453,6 +454,7 @@ pub fn solve_shot_with_tracks(
             };
             let drawing = finished(&drawings[j]);
             let solved = |k: usize| finished(&outs[k]).bone.as_slice();
+            let upper = upper_of[j];
             let priors = BonePriors {
                 // A hinge on this bone, with the upper bone as solved and the body's turn.
                 hinge: hinges.iter().find(|h| h.lower == j).and_then(|h| {
@@ -462,17 +464,11 @@ pub fn solve_shot_with_tracks(
                         rot: body.first_of(&h.frames)?,
                     })
                 }),
-                front: hinges
-                    .iter()
-                    .find(|h| h.joint == j)
-                    .and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
-                outward: hinges
-                    .iter()
-                    .find(|h| h.joint == j)
-                    .and_then(|h| Some((h.front?, h.outward?, body.first_of(&h.frames)?))),
+                front: upper.and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
+                outward: upper.and_then(|h| h.outward),
                 rest: body.first_of(&rest_cands[j]),
                 trunk: trunk.as_ref().filter(|t| t.1[j]).map(|t| t.0),
-                child: hinges.iter().find(|h| h.joint == j).and_then(|h| {
+                child: upper.and_then(|h| {
                     Some(ChildInput {
                         hinge: h,
                         lower: finished(&drawings[h.lower]).as_slice(),
@@ -604,9 +600,9 @@ struct BonePriors<'a> {
     hinge: Option<HingeInput<'a>>,
     /// The bone is a hinge's upper bone: the body's forward direction (rest pose) and its turns.
     front: Option<(DVec3, Turns<'a>)>,
-    /// The bone is a hinge's upper bone: the body's forward, the limb's outward (rest pose) and
-    /// the turns.
-    outward: Option<(DVec3, Outward, Turns<'a>)>,
+    /// The bone is a hinge's upper bone: the limb's outward direction (rest pose), carried by
+    /// the turns of [`BonePriors::front`].
+    outward: Option<Outward>,
     /// The turns of the body part that carries the bone's rest direction.
     rest: Option<Turns<'a>>,
     /// The bone is a hinge's upper bone: the lower bone's drawing, and the turns. Each reading of
@@ -807,19 +803,16 @@ fn solve_bone(
         if let Some((fw, rots)) = priors.front {
             for (k, pr) in prior.iter_mut().enumerate() {
                 let Some(rot) = rots[s + k] else { continue };
-                let c = reading_cos(plane[k], depth_abs[k], rot * fw);
-                for (p, c) in pr.iter_mut().zip(c) {
+                let cf = reading_cos(plane[k], depth_abs[k], rot * fw);
+                for (p, c) in pr.iter_mut().zip(cf) {
                     *p += priors.gain * FRONT_WEIGHT * r * r * wrong_side_cost(c, FRONT_MARGIN);
                 }
-            }
-        }
-        if let Some((fw, ow, rots)) = priors.outward {
-            for (k, pr) in prior.iter_mut().enumerate() {
-                let Some(rot) = rots[s + k] else { continue };
-                let c = reading_cos(plane[k], depth_abs[k], rot * ow.dir);
-                let cf = reading_cos(plane[k], depth_abs[k], rot * fw);
-                for side in 0..2 {
-                    pr[side] += priors.gain * r * r * crossing_cost(&ow, c[side], cf[side]);
+                // Across the body, on the same turn and forward cosine.
+                if let Some(ow) = &priors.outward {
+                    let c = reading_cos(plane[k], depth_abs[k], rot * ow.dir);
+                    for side in 0..2 {
+                        pr[side] += priors.gain * r * r * crossing_cost(ow, c[side], cf[side]);
+                    }
                 }
             }
         }
