@@ -152,8 +152,8 @@ pub fn hinges(skel: &Skeleton) -> Vec<Hinge> {
                 up: u,
             })
         });
+        let knee = front.is_some_and(|f| f.dot(side) < 0.0);
         for c in skel.children(j).filter(|&c| skel.bone_length(c) > 0.0) {
-            let knee = front.is_some_and(|f| f.dot(side) < 0.0);
             out.push(Hinge {
                 outward,
                 wedge: knee.then_some(KNEE_WEDGE),
@@ -446,11 +446,21 @@ fn wedge_cost(across: f64, along: f64, tan: f64) -> f64 {
     }
 }
 
-/// The trunk's bones, by end joint: those leaving a joint above an arm's hinge whose rest
-/// direction is up (within 45 degrees; a spine segment, a neck, the start of a collar bone).
-/// A trunk bends forward a long way but backward little ([`trunk_cost`]). With the body's
-/// forward direction (rest coordinates); `None` when the hinges do not give forward and up.
-pub fn trunk_bones(skel: &Skeleton, hinges: &[Hinge]) -> Option<(DVec3, Vec<bool>)> {
+/// A skeleton's trunk ([`trunk_bones`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Trunk {
+    /// The body's forward direction (rest coordinates, unit).
+    pub front: DVec3,
+    /// Per bone (by end joint), for a trunk bone, its rest direction's cosine with `front`: its
+    /// rest lean, which [`trunk_cost`] measures a reading's against.
+    pub lean: Vec<Option<f64>>,
+}
+
+/// The trunk's bones: those leaving a joint above an arm's hinge whose rest direction is up
+/// (within 45 degrees; a spine segment, a neck, the start of a collar bone). A trunk bends
+/// forward a long way but backward little ([`trunk_cost`]). `None` when the hinges do not give
+/// the body's forward and up.
+pub fn trunk_bones(skel: &Skeleton, hinges: &[Hinge]) -> Option<Trunk> {
     let front = hinges.iter().find_map(|h| h.front)?;
     let up = hinges.iter().find_map(|h| h.outward.map(|o| o.up))?;
     let elbows: Vec<usize> = hinges
@@ -458,17 +468,15 @@ pub fn trunk_bones(skel: &Skeleton, hinges: &[Hinge]) -> Option<(DVec3, Vec<bool
         .filter(|h| h.outward.is_some_and(|o| o.in_front_only))
         .map(|h| h.joint)
         .collect();
-    let trunk = (0..skel.len())
+    let lean = (0..skel.len())
         .map(|c| {
-            let Some(p) = skel.joints[c].parent else {
-                return false;
-            };
+            let p = skel.joints[c].parent?;
             let above = elbows.iter().any(|&e| e != p && skel.is_descendant(e, p));
             let dir = skel.joints[c].offset.normalize_or_zero();
-            above && dir.dot(up) > std::f64::consts::FRAC_1_SQRT_2
+            (above && dir.dot(up) > std::f64::consts::FRAC_1_SQRT_2).then(|| dir.dot(front))
         })
         .collect();
-    Some((front, trunk))
+    Some(Trunk { front, lean })
 }
 
 /// How far (cosine with the forward direction, against the rest pose's) a trunk bone may lean
@@ -633,9 +641,9 @@ mod tests {
         let dab = crate::skeleton::bvh::parse(include_str!("../../tests/data/dab.bvh"), "dab.bvh")
             .unwrap()
             .skeleton;
-        let (front, trunk) = trunk_bones(&dab, &hinges(&dab)).unwrap();
+        let Trunk { front, lean } = trunk_bones(&dab, &hinges(&dab)).unwrap();
         let flagged: Vec<&str> = (0..dab.len())
-            .filter(|&j| trunk[j])
+            .filter(|&j| lean[j].is_some())
             .map(|j| dab.name(j))
             .collect();
         for n in [

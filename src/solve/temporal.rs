@@ -31,7 +31,7 @@ use super::par::{map_chunks, run_graph};
 use super::prior::{
     crossing_cost, fold_costs, frame_rotation, hinge_side, hinges, pair_misfit, reading_cos,
     rest_dir, rest_frames, rigid_pair, trunk_bones, trunk_cost, wrong_side_cost, Hinge, HingeTurn,
-    Outward,
+    Outward, Trunk,
 };
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair};
@@ -436,8 +436,14 @@ pub fn solve_shot_with_tracks(
                 .map(|d| d.get().map_or(&[][..], Vec::as_slice))
                 .collect();
             let turns = body.first_of(&group_frames[g]);
-            let trunk = trunk.as_ref().map(|(f, t)| (*f, t.as_slice()));
-            let _ = hints[g].set(sibling_hints(input, &all, [groups[g]], turns, trunk, gain));
+            let _ = hints[g].set(sibling_hints(
+                input,
+                &all,
+                [groups[g]],
+                turns,
+                trunk.as_ref(),
+                gain,
+            ));
         }
         Piece::Frame(k) => {
             let group_hints = finished(&hints[body.groups[k]]);
@@ -467,7 +473,7 @@ pub fn solve_shot_with_tracks(
                 front: upper.and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
                 outward: upper.and_then(|h| h.outward),
                 rest: body.first_of(&rest_cands[j]),
-                trunk: trunk.as_ref().filter(|t| t.1[j]).map(|t| t.0),
+                trunk: trunk.as_ref().and_then(|t| Some((t.front, t.lean[j]?))),
                 child: upper.and_then(|h| {
                     Some(ChildInput {
                         hinge: h,
@@ -611,8 +617,8 @@ struct BonePriors<'a> {
     /// backward within the knee's wedge.
     child: Option<ChildInput<'a>>,
     /// The bone is a trunk bone ([`trunk_bones`]): the body's forward direction (rest pose),
-    /// carried by the turns of [`BonePriors::rest`].
-    trunk: Option<DVec3>,
+    /// carried by the turns of [`BonePriors::rest`], and the bone's rest lean.
+    trunk: Option<(DVec3, f64)>,
     /// Multiplies every prior's weight ([`prior_gain`]).
     gain: f64,
 }
@@ -851,8 +857,7 @@ fn solve_bone(
                 }
             }
         }
-        if let (Some(fw), Some(rots)) = (priors.trunk, priors.rest) {
-            let c_rest = skel.joints[j].offset.normalize_or_zero().dot(fw);
+        if let (Some((fw, c_rest)), Some(rots)) = (priors.trunk, priors.rest) {
             for (k, pr) in prior.iter_mut().enumerate() {
                 let Some(rot) = rots[s + k] else { continue };
                 let c = reading_cos(plane[k], depth_abs[k], rot * fw);
@@ -1005,7 +1010,7 @@ fn sibling_hints(
     drawings: &[&[Option<(DVec2, DVec2)>]],
     at: impl IntoIterator<Item = usize>,
     turns: Option<Turns>,
-    trunk: Option<(DVec3, &[bool])>,
+    trunk: Option<&Trunk>,
     gain: f64,
 ) -> Vec<Vec<Option<Depth>>> {
     let skel = input.skeleton;
@@ -1110,8 +1115,7 @@ fn sibling_hints(
                         .collect();
                     stiff_prior(&mut prior, &cos, skel.bone_length(c), gain);
                     // A trunk member (a neck, a collar bone's start) hardly leans back.
-                    if let Some((fw, _)) = trunk.filter(|t| t.1[c]) {
-                        let c_rest = skel.joints[c].offset.normalize_or_zero().dot(fw);
+                    if let Some((fw, c_rest)) = trunk.and_then(|t| Some((t.front, t.lean[c]?))) {
                         let r = skel.bone_length(c);
                         for f in s..e {
                             let (Some(rot), Some((_, q))) = (turns[f], drawings[c][f]) else {
