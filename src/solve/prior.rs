@@ -9,7 +9,7 @@
 //! then turns the side with it, without twist about the upper bone (a hip or shoulder twists
 //! little, and its twist is not in the drawing). A reading of the lower bone that folds against
 //! the side costs ([`hinge_side`]); a nearly straight joint costs nothing either way. A knee also
-//! folds within a wedge about its side (the thigh's twist: [`sideways_cost`]); [`fold_costs`] is
+//! folds within a wedge about its side (the thigh's twist: [`Hinge::wedge`]); [`fold_costs`] is
 //! what a hinge costs a lower bone's readings, which its upper bone's readings hear of too. The
 //! same turns carry the body's forward direction (an upper bone hardly points behind the body; a
 //! trunk bone hardly leans back: [`trunk_cost`]), a limb's outward direction (a thigh hardly
@@ -383,7 +383,9 @@ pub const HINGE_MARGIN: f64 = 0.15;
 /// What a hinge's prior costs the two readings (near: depth `+a`, far: `-a`) of its lower bone
 /// drawn `q`, with the upper bone `upper` and the hinge's side in this frame `side`
 /// ([`hinge_side`]), before the bone's squared length and the prior gain: a fold to the wrong
-/// side beyond [`HINGE_MARGIN`], and for a knee a fold out of its wedge ([`sideways_cost`]).
+/// side beyond [`HINGE_MARGIN`], and for a knee a fold out of its wedge ([`Hinge::wedge`]: the
+/// fold's part across the side beyond the wedge's tangent times its part along it, and
+/// [`WEDGE_MARGIN`], squared, times [`WEDGE_WEIGHT`]).
 pub fn fold_costs(hinge: &Hinge, q: DVec2, a: f64, upper: DVec3, side: DVec3) -> [f64; 2] {
     let n = (q.length_squared() + a * a).sqrt();
     if !(n > 0.0 && n.is_finite()) {
@@ -417,26 +419,13 @@ pub fn fold_costs(hinge: &Hinge, q: DVec2, a: f64, upper: DVec3, side: DVec3) ->
 /// December, ten seeds, first-frame bits, 1 px): none 52.2 mm; 45 degrees, weight 10, margin 0.1
 /// 48.9 (35 degrees 48.5, 56 degrees 49.5; weight 1 49.8, 3 49.4, 30 48.8).
 pub const KNEE_WEDGE: f64 = 1.0;
-/// Weight of the sideways fold's cost ([`sideways_cost`]), as the hinge prior's.
+/// Weight of a knee's fold out of its wedge ([`fold_costs`]), as the hinge prior's.
 pub const WEDGE_WEIGHT: f64 = 10.0;
 /// How far (sine) a knee may fold beyond its wedge for free.
 pub const WEDGE_MARGIN: f64 = 0.1;
 
-/// The cost (before the bone's squared length and the prior gain) of a lower bone's reading `l`
-/// that folds sideways from the upper bone `upper` (both need not be unit): the fold's part
-/// across the hinge's `side` beyond `tan` times its part along it, and [`WEDGE_MARGIN`].
-pub fn sideways_cost(l: DVec3, upper: DVec3, side: DVec3, tan: f64) -> f64 {
-    let (l, u, s) = (
-        l.normalize_or_zero(),
-        upper.normalize_or_zero(),
-        side.normalize_or_zero(),
-    );
-    let fold = l - l.dot(u) * u;
-    let along = fold.dot(s);
-    wedge_cost((fold - along * s).length(), along, tan)
-}
-
-/// [`sideways_cost`] of a fold whose parts across and along the side are `across`, `along`.
+/// What a fold whose parts across and along a knee's side are `across`, `along` (sines) costs
+/// for leaving the wedge of tangent `tan` ([`fold_costs`]).
 fn wedge_cost(across: f64, along: f64, tan: f64) -> f64 {
     let v = (across - tan * along.max(0.0) - WEDGE_MARGIN).max(0.0);
     if v.is_finite() {
@@ -562,12 +551,16 @@ mod tests {
         // The shin folding sideways (the side is -z): costs; back and a little aside: free.
         let down = DVec3::NEG_Y;
         let side = hinge_side(&skel, knee, rot, down);
-        let tan = knee.wedge.unwrap();
-        let aside = DVec3::new(0.5, -1.0, 0.0);
-        let back_aside = DVec3::new(0.2, -1.0, -0.4);
-        assert!(sideways_cost(aside, down, side, tan) > 0.1);
-        assert_eq!(sideways_cost(back_aside, down, side, tan), 0.0);
-        assert_eq!(sideways_cost(down, down, side, tan), 0.0);
+        assert_eq!(knee.wedge, Some(KNEE_WEDGE));
+        // Aside (0.5, -1, 0); back and a little aside (0.2, -1, -0.4), the far reading; down.
+        let aside = fold_costs(knee, glam::DVec2::new(0.5, -1.0), 0.0, down, side);
+        assert!(aside[0] > 0.1, "{aside:?}");
+        let back_aside = fold_costs(knee, glam::DVec2::new(0.2, -1.0), 0.4, down, side);
+        assert_eq!(back_aside[1], 0.0);
+        assert_eq!(
+            fold_costs(knee, glam::DVec2::NEG_Y, 0.0, down, side),
+            [0.0; 2]
+        );
         // Elbows have no wedge.
         let elbow = h
             .iter()
