@@ -216,43 +216,74 @@ fn a_sibling_clear_of_the_plane_keeps_a_bouncing_bone_on_its_side() {
 /// drawing and the first frame's bits cannot say which way it will fold) and then bends is read
 /// as folding backward, away from the camera when the figure faces it and toward the camera
 /// when it has its back to it. Without the plugin's `bend` both views would be read alike.
-#[test]
-fn a_knee_that_starts_straight_folds_backward_whichever_way_the_figure_faces() {
+/// `n` frames of the human plugin's rest pose with the subtree below `joint` turned by `rot(f)`
+/// about that joint.
+fn turned_human(
+    joint: &str,
+    n: usize,
+    rot: impl Fn(usize) -> glam::DMat3,
+) -> (Skeleton, Vec<Vec<DVec3>>) {
     let skel = celcap::skeleton::registry::load_skeleton("human").unwrap();
-    let knee = skel.index_of("LeftKnee").unwrap();
-    let ankle = skel.index_of("LeftAnkle").unwrap();
+    let a = skel.index_of(joint).unwrap();
     let rest = skel.rest_positions();
-    let n = 60;
-    let worlds: Vec<Vec<DVec3>> = (0..n)
+    let worlds = (0..n)
         .map(|f| {
-            // Straight for 20 frames, then folding to 80 degrees; the shin swings back (-z).
-            let t = ((f as f64 - 20.0) / 40.0).clamp(0.0, 1.0);
-            let fold = glam::DMat3::from_rotation_x(-(80f64).to_radians() * t);
+            let r = rot(f);
             let mut w = rest.clone();
             for j in 0..skel.len() {
-                if skel.is_descendant(j, knee) && j != knee {
-                    w[j] = rest[knee] + fold * (rest[j] - rest[knee]);
+                if skel.is_descendant(j, a) && j != a {
+                    w[j] = rest[a] + r * (rest[j] - rest[a]);
                 }
             }
             w
         })
         .collect();
+    (skel, worlds)
+}
+
+/// A level orthographic view of the human plugin from `yaw`, 300 px per unit.
+fn human_view(yaw: f64) -> View {
+    View {
+        camera: OrbitCamera::new(yaw, 0.0),
+        pixels_per_unit: 300.0,
+        center: DVec2::new(960.0, 540.0),
+    }
+}
+
+/// The default solve of `worlds` clicked in `view` with `noise` px (random draw `seed`), at
+/// 24 fps, the bits of the first frame given; with every frame's true bits.
+fn solve_from_first_bits(
+    skel: &Skeleton,
+    worlds: &[Vec<DVec3>],
+    view: &View,
+    noise: f64,
+    seed: u64,
+) -> (Vec<Vec<Option<Depth>>>, celcap::solve::Solved) {
+    let mut rng = Rng::new(seed);
+    let mut obs: Vec<FrameObs> = worlds
+        .iter()
+        .map(|w| observe(skel, w, view, noise, &mut rng))
+        .collect();
+    let truth = obs.iter().map(|o| o.depth.clone()).collect();
+    for o in obs.iter_mut().skip(1) {
+        o.depth.iter_mut().for_each(|d| *d = None);
+    }
+    let times: Vec<f64> = (0..worlds.len()).map(|f| f as f64 / 24.0).collect();
+    let solved = solve_observations(skel, &obs, &times, &SolveOptions::default()).unwrap();
+    (truth, solved)
+}
+
+#[test]
+fn a_knee_that_starts_straight_folds_backward_whichever_way_the_figure_faces() {
+    let n = 60;
+    // Straight for 20 frames, then folding to 80 degrees; the shin swings back (-z).
+    let (skel, worlds) = turned_human("LeftKnee", n, |f| {
+        let t = ((f as f64 - 20.0) / 40.0).clamp(0.0, 1.0);
+        glam::DMat3::from_rotation_x(-(80f64).to_radians() * t)
+    });
+    let ankle = skel.index_of("LeftAnkle").unwrap();
     for (yaw, want) in [(0.0, Depth::Far), (180.0, Depth::Near)] {
-        let view = View {
-            camera: OrbitCamera::new(yaw, 0.0),
-            pixels_per_unit: 300.0,
-            center: DVec2::new(960.0, 540.0),
-        };
-        let mut rng = Rng::new(1);
-        let mut obs: Vec<FrameObs> = worlds
-            .iter()
-            .map(|w| observe(&skel, w, &view, 0.0, &mut rng))
-            .collect();
-        for o in obs.iter_mut().skip(1) {
-            o.depth.iter_mut().for_each(|d| *d = None);
-        }
-        let times: Vec<f64> = (0..n).map(|f| f as f64 / 24.0).collect();
-        let solved = solve_observations(&skel, &obs, &times, &SolveOptions::default()).unwrap();
+        let (_, solved) = solve_from_first_bits(&skel, &worlds, &human_view(yaw), 0.0, 1);
         for f in 30..n {
             assert_eq!(solved.solution.bits[f][ankle], want, "yaw {yaw}, frame {f}");
         }
@@ -383,47 +414,20 @@ fn limb_shot_misses(
     yaw: f64,
     noise: f64,
 ) -> Vec<usize> {
-    let skel = celcap::skeleton::registry::load_skeleton("human").unwrap();
-    let a = skel.index_of(joint).unwrap();
-    let b = skel.index_of(bone).unwrap();
-    let rest = skel.rest_positions();
     let n = 60;
     // Still for 10 frames, turning over 40, held for 10.
-    let worlds: Vec<Vec<DVec3>> = (0..n)
-        .map(|f| {
-            let t = ((f as f64 - 10.0) / 40.0).clamp(0.0, 1.0);
-            let rot = turn(t) * pre;
-            let mut w = rest.clone();
-            for j in 0..skel.len() {
-                if skel.is_descendant(j, a) && j != a {
-                    w[j] = rest[a] + rot * (rest[j] - rest[a]);
-                }
-            }
-            w
-        })
-        .collect();
-    let view = View {
-        camera: OrbitCamera::new(yaw, 0.0),
-        pixels_per_unit: 300.0,
-        center: DVec2::new(960.0, 540.0),
-    };
-    let mut rng = Rng::new(3);
-    let mut obs: Vec<FrameObs> = worlds
-        .iter()
-        .map(|w| observe(&skel, w, &view, noise, &mut rng))
-        .collect();
-    let truth: Vec<Option<Depth>> = obs.iter().map(|o| o.depth[b]).collect();
-    for o in obs.iter_mut().skip(1) {
-        o.depth.iter_mut().for_each(|d| *d = None);
-    }
-    let times: Vec<f64> = (0..n).map(|f| f as f64 / 24.0).collect();
-    let solved = solve_observations(&skel, &obs, &times, &SolveOptions::default()).unwrap();
+    let (skel, worlds) = turned_human(joint, n, |f| {
+        turn(((f as f64 - 10.0) / 40.0).clamp(0.0, 1.0)) * pre
+    });
+    let b = skel.index_of(bone).unwrap();
+    let view = human_view(yaw);
+    let (truth, solved) = solve_from_first_bits(&skel, &worlds, &view, noise, 3);
     let p = skel.joints[b].parent.unwrap();
     (0..n)
         .filter(|&f| {
             let (q, r) = (to_view(&view, worlds[f][b]), to_view(&view, worlds[f][p]));
             let out = (q.z - r.z).abs() > 0.2 * skel.bone_length(b);
-            out && Some(solved.solution.bits[f][b]) != truth[f]
+            out && Some(solved.solution.bits[f][b]) != truth[f][b]
         })
         .collect()
 }
