@@ -479,3 +479,55 @@ fn limbs_and_trunk_leave_the_picture_plane_the_way_a_body_can() {
         }
     }
 }
+
+/// A figure whose pelvis is not flat (zombie's: the spine leaves the hips behind the legs)
+/// turning round on the spot, seen at 1 px from a few sides with the first frame's bits only:
+/// the hips and the spine pass the picture plane one after another, and the depths alone read a
+/// turn back as well as a turn through. The pelvis's mirror image reverses its handedness, so
+/// it is not a pose of the pelvis: the turn is followed through, the pelvis's bones on their
+/// sides after it (without the handedness, 4 of the 24 shots end mirrored).
+#[test]
+fn a_pelvis_turning_round_through_the_picture_plane_is_followed() {
+    let src = std::fs::read_to_string(format!(
+        "{}/tests/data/zombie.bvh",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let skel = bvh::parse(&src, "zombie").unwrap().skeleton;
+    let rest = skel.rest_positions();
+    let n = 72;
+    // Still for 12 frames, then a turn of 200 degrees about the motion's up (z) in 48 frames.
+    let mut worlds: Vec<Vec<DVec3>> = (0..n)
+        .map(|f| {
+            let t = ((f as f64 - 12.0) / 48.0).clamp(0.0, 1.0);
+            let turn = glam::DMat3::from_rotation_z((200f64).to_radians() * t);
+            rest.iter().map(|&p| turn * (p - rest[0])).collect()
+        })
+        .collect();
+    celcap::synth::stand_upright(&mut worlds);
+    let pelvis: Vec<usize> = ["Spine", "LeftUpLeg", "RightUpLeg"]
+        .iter()
+        .map(|j| skel.index_of(j).unwrap())
+        .collect();
+    let mut misses = Vec::new();
+    for yaw in [20.0, 110.0, 200.0, 290.0] {
+        let view = View {
+            camera: OrbitCamera::new(yaw, 10.0),
+            pixels_per_unit: 500.0 / skel.rest_span(),
+            center: DVec2::new(960.0, 540.0),
+        };
+        for seed in 1..=6 {
+            let (truth, solved) = solve_from_first_bits(&skel, &worlds, &view, 1.0, seed);
+            let wrong = (n - 8..n)
+                .flat_map(|f| pelvis.iter().map(move |&j| (f, j)))
+                .filter(|&(f, j)| solved.solution.bits[f][j] != truth[f][j].unwrap())
+                .count();
+            // A bone at the plane in the last frames may go either way; the pelvis read mirrored
+            // is 24 of 24 wrong.
+            if wrong > 4 {
+                misses.push((yaw, seed, wrong));
+            }
+        }
+    }
+    assert!(misses.is_empty(), "(yaw, seed, wrong bits): {misses:?}");
+}

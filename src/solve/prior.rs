@@ -14,7 +14,8 @@
 //! same turns carry the body's forward direction (an upper bone hardly points behind the body; a
 //! trunk bone hardly leans back: [`trunk_cost`]), a limb's outward direction (a thigh hardly
 //! crosses under the body, an upper arm crosses only in front of the chest: [`crossing_cost`])
-//! and a stiff bone's rest direction ([`rest_dir`]).
+//! and a stiff bone's rest direction ([`rest_dir`]). A rigid group that is not flat also has a
+//! handedness its mirror image reverses ([`Handedness`]).
 
 use glam::{DMat3, DVec2, DVec3};
 
@@ -514,10 +515,100 @@ pub fn rest_dir(skel: &Skeleton, j: usize, rot: DMat3) -> DVec3 {
     (rot * skel.joints[j].offset).normalize_or_zero()
 }
 
+/// The handedness of a rigid sibling group: three of its bones whose rest offsets are not in one
+/// plane keep the sign of their triple product under every rotation, and the group's mirror image
+/// through the picture plane (every depth negated) reverses it. So the mirror of a group that is
+/// not flat is not a pose of it at all, whatever the drawing; of a flat group it is (its triple
+/// product is 0 and both readings cost alike). A fact of rigid bodies, not a preference of poses:
+/// it decides a group's side when its members pass the picture plane one after another (a pelvis
+/// turning round), where the depths alone read a turn back as well as a turn through.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Handedness {
+    /// The members (indices into the group) of the triple furthest from flat.
+    pub members: [usize; 3],
+    /// Their rest triple product over the product of their lengths.
+    rest: f64,
+    /// The product of their lengths.
+    volume: f64,
+}
+
+impl Handedness {
+    /// The triple of `offsets` (a group's rest offsets) furthest from flat; `None` with fewer
+    /// than three, or when every triple is flat.
+    pub fn new(offsets: &[DVec3]) -> Option<Handedness> {
+        let k = offsets.len();
+        let mut best: Option<Handedness> = None;
+        for a in 0..k {
+            for b in a + 1..k {
+                for c in b + 1..k {
+                    let (oa, ob, oc) = (offsets[a], offsets[b], offsets[c]);
+                    let volume = oa.length() * ob.length() * oc.length();
+                    if !(volume > 0.0 && volume.is_finite()) {
+                        continue;
+                    }
+                    let rest = oa.dot(ob.cross(oc)) / volume;
+                    if rest != 0.0 && best.is_none_or(|h| rest.abs() > h.rest.abs()) {
+                        best = Some(Handedness {
+                            members: [a, b, c],
+                            rest,
+                            volume,
+                        });
+                    }
+                }
+            }
+        }
+        best
+    }
+
+    /// The costs of the two readings of the group, `v` its three members' 3D vectors in the
+    /// first reading (the second negates their depths): the squared misfit of the triple product
+    /// (relative to the lengths' product), times [`HANDED_WEIGHT`] and the members' mean squared
+    /// length (the unit of the inference's costs).
+    pub fn costs(&self, v: [DVec3; 3]) -> [f64; 2] {
+        let t = v[0].dot(v[1].cross(v[2])) / self.volume;
+        let unit = HANDED_WEIGHT * self.volume.cbrt().powi(2);
+        [
+            unit * (t - self.rest).powi(2),
+            unit * (t + self.rest).powi(2),
+        ]
+    }
+}
+
+/// Weight of [`Handedness`] (the cost's difference between the readings is 4 times it, the
+/// rest and drawn triple products and the squared length). On the accuracy benchmark (ten
+/// seeds, 1 px, first-frame bits; 42.9 mm without) 39.7 mm; with the groups flatter than 0.1
+/// left out, 0.3, 3 and 30 all gave 40.3: where it tells at all it tells clearly.
+pub const HANDED_WEIGHT: f64 = 3.0;
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::skeleton::registry::load_skeleton;
+
+    #[test]
+    fn a_rigid_group_that_is_not_flat_costs_in_its_mirror_image_only() {
+        // A pelvis: a spine up and a little back, two hips aside, down and forward.
+        let offsets = [
+            DVec3::new(0.0, 1.0, -0.3),
+            DVec3::new(0.9, -0.5, 0.4),
+            DVec3::new(-0.9, -0.5, 0.4),
+        ];
+        let h = Handedness::new(&offsets).unwrap();
+        for (yaw, pitch) in [(0.0, 0.0), (1.2, 0.3), (2.5, -0.4), (-2.0, 1.0)] {
+            let rot = DMat3::from_rotation_x(pitch) * DMat3::from_rotation_y(yaw);
+            let v = offsets.map(|o| rot * o);
+            let mirror = v.map(|p| DVec3::new(p.x, p.y, -p.z));
+            let c = h.costs(v);
+            assert!(c[0] < 1e-12 && c[1] > 0.1, "{yaw} {pitch}: {c:?}");
+            // The mirror image read as the first reading: the other way round.
+            let m = h.costs(mirror);
+            assert!(m[1] < 1e-12 && m[0] > 0.1, "{yaw} {pitch}: {m:?}");
+        }
+        // A flat group (all in one plane) says nothing.
+        let flat = [DVec3::X, DVec3::Y, DVec3::new(1.0, 1.0, 0.0)];
+        assert_eq!(Handedness::new(&flat), None);
+        assert_eq!(Handedness::new(&offsets[..2]), None);
+    }
 
     #[test]
     fn the_human_plugin_declares_its_knees_and_elbows() {

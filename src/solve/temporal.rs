@@ -30,8 +30,8 @@ use super::infer::{infer_signs_stacked, OrderWeights};
 use super::par::{map_chunks, run_graph};
 use super::prior::{
     crossing_cost, fold_costs, frame_rotation, hinge_side, hinges, pair_misfit, reading_cos,
-    rest_dir, rest_frames, rigid_pair, trunk_bones, trunk_cost, wrong_side_cost, Hinge, HingeTurn,
-    Outward, Trunk,
+    rest_dir, rest_frames, rigid_pair, trunk_bones, trunk_cost, wrong_side_cost, Handedness, Hinge,
+    HingeTurn, Outward, Trunk,
 };
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{estimate_noise, second_difference_power, smooth_pair};
@@ -1033,6 +1033,8 @@ fn sibling_hints(
                     .collect()
             })
             .collect();
+        let offsets: Vec<DVec3> = members.iter().map(|&c| skel.joints[c].offset).collect();
+        let handed = Handedness::new(&offsets);
         let drawn = |f: usize| -> Option<Vec<DVec2>> {
             members
                 .iter()
@@ -1095,6 +1097,18 @@ fn sibling_hints(
                 fixed[f - s] = best.2.map(Depth::from_dz);
             }
             let mut prior = vec![[0.0; 2]; len];
+            // The group's mirror image, unless it is flat, is not a pose of it.
+            if let Some(h) = &handed {
+                for f in s..e {
+                    let d = drawn(f).unwrap();
+                    let v = h
+                        .members
+                        .map(|i| DVec3::new(d[i].x, d[i].y, z[(f - s) * k + i]));
+                    let c = h.costs(v);
+                    prior[f - s][0] += c[0];
+                    prior[f - s][1] += c[1];
+                }
+            }
             if fixed.iter().all(|b| b.is_none()) {
                 let want = rest_bit(skel, members[0]);
                 prior[0] = match want {
