@@ -562,8 +562,8 @@ impl Handedness {
 
     /// The costs of the two readings of the group, `v` its three members' 3D vectors in the
     /// first reading (the second negates their depths): the squared misfit of the triple product
-    /// (relative to the lengths' product), times [`HANDED_WEIGHT`] and the members' mean squared
-    /// length (the unit of the inference's costs).
+    /// (relative to the lengths' product), times [`HANDED_WEIGHT`] and the square of the
+    /// geometric mean of their lengths (the unit of the inference's costs).
     pub fn costs(&self, v: [DVec3; 3]) -> [f64; 2] {
         let t = v[0].dot(v[1].cross(v[2])) / self.volume;
         let unit = HANDED_WEIGHT * self.volume.cbrt().powi(2);

@@ -1024,16 +1024,11 @@ fn sibling_hints(
             continue;
         }
         let k = members.len();
-        let rest: Vec<Vec<f64>> = members
-            .iter()
-            .map(|&a| {
-                members
-                    .iter()
-                    .map(|&b| skel.joints[a].offset.dot(skel.joints[b].offset))
-                    .collect()
-            })
-            .collect();
         let offsets: Vec<DVec3> = members.iter().map(|&c| skel.joints[c].offset).collect();
+        let rest: Vec<Vec<f64>> = offsets
+            .iter()
+            .map(|a| offsets.iter().map(|b| a.dot(*b)).collect())
+            .collect();
         let handed = Handedness::new(&offsets);
         let drawn = |f: usize| -> Option<Vec<DVec2>> {
             members
@@ -1047,6 +1042,7 @@ fn sibling_hints(
             let mut z = vec![0.0; len * k];
             let mut fixed = vec![None; len];
             let mut pats = vec![0usize; len];
+            let mut prior = vec![[0.0; 2]; len];
             for f in s..e {
                 let d = drawn(f).unwrap();
                 let a: Vec<f64> = members
@@ -1095,26 +1091,18 @@ fn sibling_hints(
                     z[(f - s) * k + i] = pattern_sign(m, i) * a[i];
                 }
                 fixed[f - s] = best.2.map(Depth::from_dz);
-            }
-            let mut prior = vec![[0.0; 2]; len];
-            // The group's mirror image, unless it is flat, is not a pose of it.
-            if let Some(h) = &handed {
-                for f in s..e {
-                    let d = drawn(f).unwrap();
+                // The group's mirror image, unless it is flat, is not a pose of it.
+                if let Some(h) = &handed {
                     let v = h
                         .members
                         .map(|i| DVec3::new(d[i].x, d[i].y, z[(f - s) * k + i]));
-                    let c = h.costs(v);
-                    prior[f - s][0] += c[0];
-                    prior[f - s][1] += c[1];
+                    prior[f - s] = h.costs(v);
                 }
             }
             if fixed.iter().all(|b| b.is_none()) {
+                // A tie-break on top of the first frame's handedness.
                 let want = rest_bit(skel, members[0]);
-                prior[0] = match want {
-                    Depth::Near => [0.0, 1e-12],
-                    Depth::Far => [1e-12, 0.0],
-                };
+                prior[0][matches!(want, Depth::Near) as usize] += 1e-12;
             }
             if let Some(turns) = turns {
                 // Stiff members (a chest's collar bones and neck on the pelvis's turn).
