@@ -198,3 +198,47 @@ fn a_closed_pipe_is_not_a_panic() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "{err}");
 }
+
+/// Key-frame bits in the accuracy benchmark: every N-th frame's bits given; a bad N is a clear
+/// message and a non-zero exit before anything is printed.
+#[test]
+fn the_accuracy_benchmark_gives_key_frame_bits() {
+    let run = |bits: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_celcap"))
+            .args([
+                "bench-accuracy",
+                "--noise",
+                "1",
+                "--scale",
+                "given",
+                "--yaw",
+                "45",
+            ])
+            .args(["--bits", bits, "tests/data/jumping_jacks.bvh"])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap()
+    };
+    let mean = |out: &std::process::Output| -> f64 {
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        let row = text.lines().last().unwrap().to_string();
+        row.split_whitespace().nth(3).unwrap().parse().unwrap()
+    };
+    let (first, key, all) = (run("first"), run("key:6"), run("all"));
+    assert!(first.status.success() && key.status.success() && all.status.success());
+    // Bits every quarter second land between the first frame's alone and every frame's.
+    assert!(
+        mean(&all) < mean(&key) && mean(&key) < mean(&first),
+        "all {} key:6 {} first {}",
+        mean(&all),
+        mean(&key),
+        mean(&first)
+    );
+    for bad in ["key:0", "key:x", "keys"] {
+        let out = run(bad);
+        assert_eq!(out.status.code(), Some(2), "{bad}");
+        assert!(out.stdout.is_empty(), "{bad}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(&format!("--bits: unknown '{bad}'")), "{err}");
+    }
+}

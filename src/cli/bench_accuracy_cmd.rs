@@ -2,7 +2,8 @@
 //!
 //! Real BVH motions resampled to an animation frame rate, seen by orthographic cameras at several
 //! yaw angles with a fixed figure span on screen, clicked with Gaussian noise, with near/far bits
-//! on every frame, on the first frame only or on none, and the scale given or left to the solver.
+//! on every frame, on key frames, on the first frame only or on none, and the scale given or left
+//! to the solver.
 //! Prints, per setting, the mean root-relative joint error (mm for a figure scaled to a 1.7 m
 //! span), its 95th percentile, the rate of wrong near/far bits and the worst scale error.
 
@@ -33,7 +34,8 @@ pub struct BenchAccuracyArgs {
     /// Click noise levels in pixels (standard deviation), comma separated.
     #[arg(long, value_delimiter = ',', default_values_t = [0.0, 1.0, 2.0])]
     pub noise: Vec<f64>,
-    /// Which bits to give: all, first, none (comma separated).
+    /// Which bits to give: all, first, none, key:N (the bits of every N-th frame, from the first:
+    /// key frames; comma separated).
     #[arg(long, value_delimiter = ',', default_values_t = ["all".to_string(), "first".to_string(), "none".to_string()])]
     pub bits: Vec<String>,
     /// Scale: given, estimated (comma separated).
@@ -119,6 +121,8 @@ pub enum BitsGiven {
     All,
     First,
     None,
+    /// Every `n`-th frame's, from the first (key frames).
+    Key(usize),
 }
 
 /// One motion, one view, one setting.
@@ -155,6 +159,7 @@ pub fn run_one(
             BitsGiven::All => true,
             BitsGiven::First => f == 0,
             BitsGiven::None => false,
+            BitsGiven::Key(n) => f % n == 0,
         };
         if !keep {
             o.depth = vec![None; skel.len()];
@@ -261,9 +266,20 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
             "all" => Ok(BitsGiven::All),
             "first" => Ok(BitsGiven::First),
             "none" => Ok(BitsGiven::None),
-            o => Err(InputError::new(format!("--bits: unknown '{o}' (all, first, none)")).into()),
+            o => match o.strip_prefix("key:").map(str::parse::<usize>) {
+                Some(Ok(n)) if n > 0 => Ok(BitsGiven::Key(n)),
+                _ => Err(InputError::new(format!(
+                    "--bits: unknown '{o}' (all, first, none, key:N with N a whole number of frames above 0)"
+                ))
+                .into()),
+            },
         }
     };
+    let bits_given: Vec<BitsGiven> = a
+        .bits
+        .iter()
+        .map(|b| parse_bits(b))
+        .collect::<Result<_>>()?;
     println!(
         "celcap accuracy: {} motions at {} fps, yaws {:?}, pitch {}, span {} px, smoothing {}",
         motions.len(),
@@ -288,8 +304,7 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
             }
         };
         for &noise in &a.noise {
-            for b in &a.bits {
-                let bits = parse_bits(b)?;
+            for (b, &bits) in a.bits.iter().zip(&bits_given) {
                 let mut all = Vec::new();
                 let mut xy = Vec::new();
                 let (mut wrong, mut total) = (0, 0);
