@@ -58,12 +58,46 @@ pub fn infer_signs_stacked(
     fixed: &[Option<Depth>],
     prior: &[[f64; 2]],
 ) -> Vec<Depth> {
+    infer(z, dim, base, own, wts, fixed, prior, false).0
+}
+
+/// [`infer_signs_stacked`], and per frame how sure the choice is: the cost of the cheapest course
+/// with the other sign at that frame less that of the chosen course (min-marginals: the other
+/// course may flip any stretch of frames around it, so a whole pass read the other way is what
+/// it weighs). 0 is a tie; infinite where the user's bit decides.
+#[allow(clippy::too_many_arguments)]
+pub fn infer_signs_with_margins(
+    z: &[f64],
+    dim: usize,
+    base: Option<&[f64]>,
+    own: f64,
+    wts: OrderWeights,
+    fixed: &[Option<Depth>],
+    prior: &[[f64; 2]],
+) -> (Vec<Depth>, Vec<f64>) {
+    let (signs, margins) = infer(z, dim, base, own, wts, fixed, prior, true);
+    let n = signs.len();
+    (signs, margins.unwrap_or_else(|| vec![f64::INFINITY; n]))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn infer(
+    z: &[f64],
+    dim: usize,
+    base: Option<&[f64]>,
+    own: f64,
+    wts: OrderWeights,
+    fixed: &[Option<Depth>],
+    prior: &[[f64; 2]],
+    want_margins: bool,
+) -> (Vec<Depth>, Option<Vec<f64>>) {
     let n = z.len().checked_div(dim).unwrap_or(0);
     if fixed.len() >= n && fixed[..n].iter().all(|b| b.is_some()) {
-        return fixed[..n]
+        let signs = fixed[..n]
             .iter()
             .map(|b| b.unwrap_or(Depth::Near))
             .collect();
+        return (signs, None);
     }
     let joint_w = if base.is_some() { 1.0 - own } else { 0.0 };
     let own_w = if base.is_some() { own } else { 1.0 };
@@ -115,10 +149,12 @@ pub fn infer_signs_stacked(
         c
     };
     if n == 0 {
-        return Vec::new();
+        return (Vec::new(), None);
     }
     if n <= 3 {
         let mut best = (f64::INFINITY, 0usize);
+        // Per frame and sign, the cheapest course with that sign there.
+        let mut marg = vec![[f64::INFINITY; 2]; n];
         for m in 0..(1usize << n) {
             let s: Vec<usize> = (0..n).map(|i| (m >> i) & 1).collect();
             let mut c = 0.0;
@@ -128,8 +164,20 @@ pub fn infer_signs_stacked(
             if c < best.0 {
                 best = (c, m);
             }
+            for (f, mg) in marg.iter_mut().enumerate() {
+                mg[s[f]] = mg[s[f]].min(c);
+            }
         }
-        return (0..n).map(|i| DEPTHS[(best.1 >> i) & 1]).collect();
+        let signs = (0..n).map(|i| DEPTHS[(best.1 >> i) & 1]).collect();
+        let margins = want_margins.then(|| {
+            (0..n)
+                .map(|f| {
+                    let k = (best.1 >> f) & 1;
+                    marg[f][1 - k] - marg[f][k]
+                })
+                .collect()
+        });
+        return (signs, margins);
     }
     // state = s_{f-2} | s_{f-1} << 1 | s_f << 2, at f = 2 first.
     let mut cost = [f64::INFINITY; 8];
@@ -156,11 +204,18 @@ pub fn infer_signs_stacked(
     };
     // The loop over the components compiled for the common sizes (a bone alone, small sibling
     // groups): the same arithmetic, without the per-component bookkeeping.
+    let mut rec = want_margins.then(|| Record {
+        cost: vec![[f64::INFINITY; 8]; n],
+        step: vec![[[f64::INFINITY; 8]; 2]; n],
+    });
+    if let Some(r) = rec.as_mut() {
+        r.cost[2] = cost;
+    }
     match dim {
-        1 => dp.run::<1>(1, &mut cost, &mut back),
-        2 => dp.run::<2>(2, &mut cost, &mut back),
-        3 => dp.run::<3>(3, &mut cost, &mut back),
-        _ => dp.run::<0>(dim, &mut cost, &mut back),
+        1 => dp.run::<1>(1, &mut cost, &mut back, rec.as_mut()),
+        2 => dp.run::<2>(2, &mut cost, &mut back, rec.as_mut()),
+        3 => dp.run::<3>(3, &mut cost, &mut back, rec.as_mut()),
+        _ => dp.run::<0>(dim, &mut cost, &mut back, rec.as_mut()),
     }
     let mut m = (0..8)
         .min_by(|&a, &b| cost[a].total_cmp(&cost[b]))
@@ -174,7 +229,62 @@ pub fn infer_signs_stacked(
     out[2] = DEPTHS[(m >> 2) & 1];
     out[1] = DEPTHS[(m >> 1) & 1];
     out[0] = DEPTHS[m & 1];
-    out
+    let margins = rec.map(|r| r.margins(&out));
+    (out, margins)
+}
+
+/// What the forward pass of [`infer_signs_stacked`] leaves for the margins: per frame f (from 2)
+/// the cheapest cost of frames 0..=f per state, and (from 3) the cost of the step into each
+/// state from its two predecessors (s_{f-3} = near, far).
+struct Record {
+    cost: Vec<[f64; 8]>,
+    step: Vec<[[f64; 8]; 2]>,
+}
+
+impl Record {
+    /// Per frame, the cheapest course with the other sign there less the cheapest with the
+    /// chosen one: the forward costs plus the costs to go (the steps run backward).
+    fn margins(&self, chosen: &[Depth]) -> Vec<f64> {
+        let n = self.cost.len();
+        let mut togo = [0.0; 8];
+        // Per frame and sign, the cheapest whole course with that sign there.
+        let mut best = vec![[f64::INFINITY; 2]; n];
+        for f in (2..n).rev() {
+            for m in 0..8 {
+                let total = self.cost[f][m] + togo[m];
+                let b = &mut best[f][(m >> 2) & 1];
+                *b = b.min(total);
+                if f == 2 {
+                    // Frames 0 and 1 are the first two signs of frame 2's states.
+                    for k in 0..2 {
+                        let b = &mut best[k][(m >> k) & 1];
+                        *b = b.min(total);
+                    }
+                }
+            }
+            if f > 2 {
+                let mut prev = [f64::INFINITY; 8];
+                for (m, &tg) in togo.iter().enumerate() {
+                    for (s0, step) in self.step[f].iter().enumerate() {
+                        let p = s0 | (m & 3) << 1;
+                        prev[p] = prev[p].min(step[m] + tg);
+                    }
+                }
+                togo = prev;
+            }
+        }
+        (0..n)
+            .map(|f| {
+                let k = chosen[f] as usize;
+                let (mine, other) = (best[f][k], best[f][1 - k]);
+                if other == f64::INFINITY {
+                    f64::INFINITY
+                } else {
+                    (other - mine).max(0.0)
+                }
+            })
+            .collect()
+    }
 }
 
 /// The forward pass of [`infer_signs_stacked`] from frame 3 on: per state, the cheapest cost of
@@ -211,7 +321,13 @@ impl Forward<'_> {
     /// excluded, or an unreachable state, costs infinity, which is never below the best so far
     /// (as if it had been skipped).
     #[inline(always)]
-    fn run<const D: usize>(&self, dim: usize, cost: &mut [f64; 8], back: &mut [[u8; 8]]) {
+    fn run<const D: usize>(
+        &self,
+        dim: usize,
+        cost: &mut [f64; 8],
+        back: &mut [[u8; 8]],
+        mut rec: Option<&mut Record>,
+    ) {
         let dim = if D == 0 { dim } else { D };
         let (own_w, joint_w, wts) = (self.own_w, self.joint_w, self.wts);
         const SIGN: [f64; 2] = [1.0, -1.0];
@@ -250,6 +366,12 @@ impl Forward<'_> {
             }
             let mut next = [f64::INFINITY; 8];
             let mut bk = [0u8; 8];
+            if let Some(r) = rec.as_deref_mut() {
+                for m in 0..8 {
+                    r.step[f][0][m] = lower[m] + wts.jerk * jc[0][m];
+                    r.step[f][1][m] = lower[m] + wts.jerk * jc[1][m];
+                }
+            }
             for m in 0..8 {
                 // The two states this one can follow: s_{f-3} = near, far.
                 let prev = (m & 3) << 1;
@@ -265,6 +387,9 @@ impl Forward<'_> {
             }
             back[f] = bk;
             *cost = next;
+            if let Some(r) = rec.as_deref_mut() {
+                r.cost[f] = next;
+            }
         }
     }
 }
@@ -320,6 +445,119 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The whole cost of one course of signs, from the definition (every difference of every
+    /// order over the run), for checking the dynamic programming against.
+    fn course_cost(
+        z: &[f64],
+        dim: usize,
+        base: Option<&[f64]>,
+        own: f64,
+        prior: &[[f64; 2]],
+        fixed: &[Option<Depth>],
+        s: &[usize],
+    ) -> f64 {
+        let w = OrderWeights::JERK;
+        let (own_w, joint_w) = if base.is_some() {
+            (own, 1.0 - own)
+        } else {
+            (1.0, 0.0)
+        };
+        let n = s.len();
+        let mut c = 0.0;
+        for f in 0..n {
+            let banned = fixed[f].is_some_and(|b| b as usize != s[f]);
+            c += if banned {
+                f64::INFINITY
+            } else {
+                prior[f][s[f]]
+            };
+        }
+        let orders: [(f64, &[f64]); 3] = [
+            (w.vel, &[-1.0, 1.0]),
+            (w.acc, &[1.0, -2.0, 1.0]),
+            (w.jerk, &[-1.0, 3.0, -3.0, 1.0]),
+        ];
+        for (wt, co) in orders {
+            for first in 0..(n + 1).saturating_sub(co.len()) {
+                for d in 0..dim {
+                    let (mut a, mut ab) = (0.0, 0.0);
+                    for (i, k) in co.iter().enumerate() {
+                        let f = first + i;
+                        let sign = if s[f] == 0 { 1.0 } else { -1.0 };
+                        a += k * sign * z[f * dim + d];
+                        ab += k * base.map_or(0.0, |b| b[f * dim + d]);
+                    }
+                    c += wt * (own_w * a * a + joint_w * (a + ab) * (a + ab));
+                }
+            }
+        }
+        c
+    }
+
+    proptest! {
+        /// The margins are the min-marginals of the courses' costs: for every frame, the cheapest
+        /// course with the other sign there less the cheapest overall (every course tried).
+        #[test]
+        fn margins_are_what_the_other_sign_costs_at_best(
+            n in 1usize..9, dim in 1usize..3, with_base in any::<bool>(),
+            vals in proptest::collection::vec(0.0f64..1.0, 40),
+            bits in proptest::collection::vec(0u8..6, 9),
+        ) {
+            let z: Vec<f64> = vals[..n * dim].to_vec();
+            let base: Vec<f64> = vals[20..20 + n * dim].iter().map(|v| v - 0.5).collect();
+            let base = with_base.then_some(&base[..]);
+            let fixed: Vec<Option<Depth>> = bits[..n]
+                .iter()
+                .map(|b| match b {
+                    0 => Some(Depth::Near),
+                    1 => Some(Depth::Far),
+                    _ => None,
+                })
+                .collect();
+            prop_assume!(fixed.iter().any(|b| b.is_none()));
+            let prior: Vec<[f64; 2]> = (0..n).map(|f| [0.0, 0.1 * vals[f + 10]]).collect();
+            let (signs, margins) =
+                infer_signs_with_margins(&z, dim, base, 0.7, OrderWeights::JERK, &fixed, &prior);
+            let mut best = vec![[f64::INFINITY; 2]; n];
+            for m in 0..(1usize << n) {
+                let s: Vec<usize> = (0..n).map(|i| (m >> i) & 1).collect();
+                let c = course_cost(&z, dim, base, 0.7, &prior, &fixed, &s);
+                for f in 0..n {
+                    best[f][s[f]] = best[f][s[f]].min(c);
+                }
+            }
+            for f in 0..n {
+                let k = signs[f] as usize;
+                prop_assert!(best[f][k] <= best[f][1 - k] + 1e-9, "frame {} not the best sign", f);
+                let want = best[f][1 - k] - best[f][k];
+                if want.is_infinite() {
+                    prop_assert!(margins[f].is_infinite(), "frame {}: {}", f, margins[f]);
+                } else {
+                    prop_assert!((margins[f] - want).abs() <= 1e-9 * (1.0 + want), "frame {}: {} against {}", f, margins[f], want);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_pass_near_the_plane_is_less_sure_than_a_run_clear_of_it() {
+        // Clear of the plane, then through it slowly (a crossing and a touch both fit), then
+        // clear again on the other side.
+        let z: Vec<f64> = (0..40)
+            .map(|f| (0.02 + ((f as f64 - 20.0) / 20.0).abs()).min(1.0))
+            .collect();
+        let mut fixed = vec![None; 40];
+        fixed[0] = Some(Depth::Near);
+        let (signs, m) =
+            infer_signs_with_margins(&z, 1, None, 1.0, OrderWeights::JERK, &fixed, &[]);
+        assert!(m[0].is_infinite());
+        assert!(m.iter().all(|&x| x >= 0.0));
+        // The frames after the pass are decided by the pass alone: all equally (un)sure, and
+        // less sure than frames before it, which the user's bit at frame 0 anchors.
+        assert!(m[30] < m[10], "{m:?}");
+        assert_eq!(signs[30], Depth::Far);
     }
 
     #[test]
