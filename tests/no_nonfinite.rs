@@ -361,6 +361,12 @@ fn solve_and_export(
     prop_assert!(solved.smoothing.is_finite());
     let poses = &solved.solution.poses;
     prop_assert_eq!(poses.len(), frames.len());
+    // How sure each proposed bit is: never NaN nor negative; one row per frame when asked for.
+    let doubt = &solved.solution.doubt;
+    prop_assert_eq!(doubt.len(), if options.doubts { frames.len() } else { 0 });
+    for row in doubt {
+        prop_assert!(row.iter().all(|d| *d >= 0.0), "{:?}", row);
+    }
     for (f, p) in poses.iter().enumerate() {
         for (j, q) in p.joints.iter().enumerate() {
             if let Some(q) = q {
@@ -495,7 +501,8 @@ proptest! {
         for (a, b, k) in ranges {
             root.ranges.push((a.min(b)..a.max(b), root_depth(&mut rng, &s, k)));
         }
-        let options = SolveOptions { pixels_per_unit: ppu, segment_scales, root, smoothing };
+        let doubts = rng.uniform() < 0.5;
+        let options = SolveOptions { pixels_per_unit: ppu, segment_scales, root, smoothing, doubts };
         solve_and_export(&s, &obs, &t, &index, &options, bvh_fps)?;
     }
 }

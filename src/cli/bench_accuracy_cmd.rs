@@ -15,6 +15,7 @@ use glam::{DVec2, DVec3};
 use crate::error::{InputError, Result};
 use crate::formats::read_text;
 use crate::skeleton::bvh::{self, BvhData, Channel};
+use crate::solve::ask::most_doubtful;
 use crate::solve::{solve_observations, Depth, FrameObs, OrbitCamera, SolveOptions};
 use crate::synth::{observe, stand_upright, to_view, Rng, View};
 
@@ -56,6 +57,11 @@ pub struct BenchAccuracyArgs {
     /// Per motion and view, the bones whose wrong near/far bits cost the most.
     #[arg(long)]
     pub bones: bool,
+    /// After the bits given, this many more answered as an animator would: each time, the true
+    /// bit where the solver asks for one (`solve::ask::most_doubtful`), then the shot solved
+    /// again.
+    #[arg(long, default_value_t = 0)]
+    pub ask: usize,
     /// Look at the motions in their own axes (a z-up motion is then turned about a horizontal
     /// axis by the yaws) instead of standing them upright.
     #[arg(long)]
@@ -139,6 +145,7 @@ pub fn run_one(
     scale_given: bool,
     smoothing: Option<f64>,
     seed: u64,
+    ask: usize,
 ) -> RunErrors {
     let skel = &data.skeleton;
     let span = skel.rest_span();
@@ -172,6 +179,18 @@ pub fn run_one(
         ..Default::default()
     };
     let mut out = RunErrors::default();
+    for _ in 0..ask {
+        let asking = SolveOptions {
+            doubts: true,
+            ..options.clone()
+        };
+        let Some(s) = solve_observations(skel, &obs, &times, &asking) else {
+            break;
+        };
+        if let Some((f, j)) = most_doubtful(skel, &s.solution) {
+            obs[f].depth[j] = truth_bits[f][j];
+        }
+    }
     let Some(solved) = solve_observations(skel, &obs, &times, &options) else {
         return out;
     };
@@ -281,13 +300,18 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
         .map(|b| parse_bits(b))
         .collect::<Result<_>>()?;
     println!(
-        "celcap accuracy: {} motions at {} fps, yaws {:?}, pitch {}, span {} px, smoothing {}",
+        "celcap accuracy: {} motions at {} fps, yaws {:?}, pitch {}, span {} px, smoothing {}{}",
         motions.len(),
         a.fps,
         a.yaw,
         a.pitch,
         a.span_px,
-        a.smoothing.map_or("auto".into(), |s| format!("{s}"))
+        a.smoothing.map_or("auto".into(), |s| format!("{s}")),
+        if a.ask > 0 {
+            format!(", {} bits asked for", a.ask)
+        } else {
+            String::new()
+        }
     );
     println!(
         "{:>6} {:>6} {:>10} {:>10} {:>10} {:>10} {:>12}",
@@ -323,6 +347,7 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
                             given,
                             a.smoothing,
                             a.seed.wrapping_add(vi as u64 * 7919),
+                            a.ask,
                         );
                         if a.verbose {
                             let mut e = r.errors_mm.clone();

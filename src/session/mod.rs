@@ -282,6 +282,7 @@ impl Session {
             segment_scales,
             root: plan,
             smoothing: None,
+            doubts: false,
         }
     }
 

@@ -11,6 +11,7 @@
 //! - Everything is f64: near d = r the square root amplifies rounding, and the positions must
 //!   come back within 1e-6 of the figure's span.
 
+pub mod ask;
 pub mod camera;
 pub mod depth_fit;
 pub mod frame;

@@ -29,6 +29,9 @@ pub struct SolveOptions {
     /// Smoothing strength: the click noise to assume, in pixels (standard deviation). `None`:
     /// estimated from the shot; `Some(0.0)`: the paper's per-frame answer.
     pub smoothing: Option<f64>,
+    /// Also work out how sure each proposed near/far bit is ([`ShotSolution::doubt`]; costs
+    /// about as much again as the inference).
+    pub doubts: bool,
 }
 
 /// A solved shot with the scales it used and what the shot said about them.
@@ -109,7 +112,10 @@ pub fn solve_observations(
             }
         }
     };
-    let params = TemporalParams::new(smoothing);
+    let params = TemporalParams {
+        margins: options.doubts,
+        ..TemporalParams::new(smoothing)
+    };
     let (tracks, scales) = if smoothing > 0.0 {
         let Smoothed {
             tracks,

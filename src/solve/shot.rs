@@ -38,6 +38,13 @@ pub struct ShotSolution {
     pub proposed: Vec<Vec<bool>>,
     /// Root z per frame.
     pub root_z: Vec<f64>,
+    /// When asked for ([`super::SolveOptions::doubts`]), per frame and joint how sure the
+    /// near/far inference is of a proposed bit: what reading that bone (or its sibling group)
+    /// the other way there would cost at best beyond the chosen reading, over the squared bone
+    /// length, in the inference's units (the jerk of the depth, and the pose priors). Small is
+    /// doubtful: a pass through the picture plane the drawings tell little about. Infinite for
+    /// the user's bits and the root. Empty when not asked for.
+    pub doubt: Vec<Vec<f64>>,
 }
 
 /// Chooses the bits the user did not give: the side of the same bone in the previous frame
@@ -119,5 +126,6 @@ pub fn finish(
         bits,
         proposed,
         root_z,
+        doubt: Vec::new(),
     }
 }

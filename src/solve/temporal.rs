@@ -26,7 +26,7 @@ use glam::{DMat3, DVec2, DVec3};
 
 use super::depth_fit::fit_depths;
 use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
-use super::infer::{infer_signs_stacked, OrderWeights};
+use super::infer::{infer_signs_stacked, infer_signs_with_margins, OrderWeights};
 use super::par::{map_chunks, run_graph};
 use super::prior::{
     crossing_cost, fold_costs, frame_rotation, hinge_side, hinges, pair_misfit, reading_cos,
@@ -72,6 +72,8 @@ pub struct TemporalParams {
     /// In the near/far inference, the share of the bone's own jerk in the cost (the rest is the
     /// jerk of its end joint relative to the root).
     pub own_weight: f64,
+    /// Also work out how sure each proposed bit is ([`ShotSolution::doubt`]).
+    pub margins: bool,
 }
 
 impl TemporalParams {
@@ -81,6 +83,7 @@ impl TemporalParams {
             xy_gain: DEFAULT_XY_GAIN,
             z_gain: DEFAULT_Z_GAIN,
             own_weight: DEFAULT_OWN_WEIGHT,
+            margins: false,
         }
     }
 }
@@ -419,8 +422,7 @@ pub fn solve_shot_with_tracks(
         })
         .collect();
     let drawings: Vec<OnceLock<Drawing>> = (0..nj).map(|_| OnceLock::new()).collect();
-    let hints: Vec<OnceLock<Vec<Vec<Option<Depth>>>>> =
-        groups.iter().map(|_| OnceLock::new()).collect();
+    let hints: Vec<OnceLock<GroupHints>> = groups.iter().map(|_| OnceLock::new()).collect();
     let outs: Vec<OnceLock<BoneOut>> = (0..nj).map(|_| OnceLock::new()).collect();
     let root = OnceLock::new();
     let zeros = vec![0.0; nf];
@@ -443,16 +445,17 @@ pub fn solve_shot_with_tracks(
                 turns,
                 trunk.as_ref(),
                 gain,
+                params.margins,
             ));
         }
         Piece::Frame(k) => {
-            let group_hints = finished(&hints[body.groups[k]]);
+            let group_hints = &finished(&hints[body.groups[k]]).bits;
             let drawn = |c: usize| finished(&drawings[c]).as_slice();
             body.work_out(k, input, tracks, group_hints, drawn, noise);
         }
         Piece::Bone(j) => {
             let p = parent(j);
-            let hint = group_of[j].map_or(&no_hint, |g| &finished(&hints[g])[j]);
+            let hint = group_of[j].map_or(&no_hint, |g| &finished(&hints[g]).bits[j]);
             let parent_z = if p == 0 {
                 &zeros
             } else {
@@ -539,7 +542,46 @@ pub fn solve_shot_with_tracks(
         bits.push(b);
         proposed.push(p);
     }
-    finish(input, poses, bits, proposed)
+    let doubt = if params.margins {
+        let hints: Vec<GroupHints> = hints.into_iter().flat_map(OnceLock::into_inner).collect();
+        doubts(&outs, &hints, &group_of, &proposed)
+    } else {
+        Vec::new()
+    };
+    let mut sol = finish(input, poses, bits, proposed);
+    sol.doubt = doubt;
+    sol
+}
+
+/// Per frame and joint, how sure the inference is of a proposed bit ([`ShotSolution::doubt`]):
+/// the bone's own margin, or where its sibling group told its side, the group's.
+fn doubts(
+    outs: &[Option<BoneOut>],
+    hints: &[GroupHints],
+    group_of: &[Option<usize>],
+    proposed: &[Vec<bool>],
+) -> Vec<Vec<f64>> {
+    let at = |j: usize, f: usize| -> f64 {
+        let own = outs[j]
+            .as_ref()
+            .and_then(|o| o.margin.get(f).copied())
+            .unwrap_or(f64::INFINITY);
+        let group = group_of[j]
+            .and_then(|g| hints.get(g))
+            .filter(|h| h.bits[j][f].is_some())
+            .and_then(|h| h.margin.get(f).copied());
+        group.map_or(own, |m| m.min(own))
+    };
+    proposed
+        .iter()
+        .enumerate()
+        .map(|(f, row)| {
+            row.iter()
+                .enumerate()
+                .map(|(j, &p)| if p { at(j, f) } else { f64::INFINITY })
+                .collect()
+        })
+        .collect()
 }
 
 /// Below the cosine a stiff bone keeps in a run, how much more is free.
@@ -579,6 +621,16 @@ struct BoneOut {
     bits: Vec<Option<Depth>>,
     zrel: Vec<f64>,
     clamps: Vec<(usize, Clamp)>,
+    /// Per frame, the inference's margin over the squared bone length (infinite where a bit
+    /// decided; empty unless asked for).
+    margin: Vec<f64>,
+}
+
+/// A sibling group's near/far hints per member joint and frame, and (when asked for) the group
+/// inference's margin over the members' summed squared lengths, per frame.
+struct GroupHints {
+    bits: Vec<Vec<Option<Depth>>>,
+    margin: Vec<f64>,
 }
 
 /// A hinge prior on the bone being solved: the upper bone as solved and, per frame, the rotation
@@ -756,6 +808,11 @@ fn solve_bone(
         bits: vec![None; nf],
         zrel: vec![0.0; nf],
         clamps: Vec::new(),
+        margin: if params.margins {
+            vec![f64::INFINITY; nf]
+        } else {
+            Vec::new()
+        },
     };
     let r = skel.bone_length(j);
     let fixed_bppu = (input.scales.len() == 1).then(|| input.scales[0].bone_ppu(skel, j));
@@ -883,15 +940,32 @@ fn solve_bone(
         let base: Vec<f64> = (s..e).map(|f| parent_z[f]).collect();
         // The user's bits, else what the bone's sibling group says.
         let constraints: Vec<Option<Depth>> = (s..e).map(|f| fixed[f - s].or(hint[f])).collect();
-        let signs = infer_signs_stacked(
-            &depth_abs,
-            1,
-            Some(&base),
-            params.own_weight,
-            OrderWeights::JERK,
-            &constraints,
-            &prior,
-        );
+        let signs = if params.margins {
+            let (signs, m) = infer_signs_with_margins(
+                &depth_abs,
+                1,
+                Some(&base),
+                params.own_weight,
+                OrderWeights::JERK,
+                &constraints,
+                &prior,
+            );
+            let unit = (r * r).max(1e-300);
+            for (k, m) in m.iter().enumerate() {
+                out.margin[s + k] = m / unit;
+            }
+            signs
+        } else {
+            infer_signs_stacked(
+                &depth_abs,
+                1,
+                Some(&base),
+                params.own_weight,
+                OrderWeights::JERK,
+                &constraints,
+                &prior,
+            )
+        };
         last_sign = signs.last().copied();
         let mut z: Vec<f64> = depth_abs
             .iter()
@@ -1012,12 +1086,18 @@ fn sibling_hints(
     turns: Option<Turns>,
     trunk: Option<&Trunk>,
     gain: f64,
-) -> Vec<Vec<Option<Depth>>> {
+    margins: bool,
+) -> GroupHints {
     let skel = input.skeleton;
     let frames = input.frames;
     let nf = frames.len();
     let nj = skel.len();
     let mut out = vec![vec![None; nf]; nj];
+    let mut margin = if margins {
+        vec![f64::INFINITY; nf]
+    } else {
+        Vec::new()
+    };
     for p in at {
         let members = sibling_members(skel, p);
         if members.len() < 2 {
@@ -1131,7 +1211,17 @@ fn sibling_hints(
                     }
                 }
             }
-            let g = infer_signs_stacked(&z, k, None, 1.0, OrderWeights::JERK, &fixed, &prior);
+            let g = if margins {
+                let (g, m) =
+                    infer_signs_with_margins(&z, k, None, 1.0, OrderWeights::JERK, &fixed, &prior);
+                let unit: f64 = members.iter().map(|&c| skel.bone_length(c).powi(2)).sum();
+                for (f, m) in (s..e).zip(m) {
+                    margin[f] = m / unit.max(1e-300);
+                }
+                g
+            } else {
+                infer_signs_stacked(&z, k, None, 1.0, OrderWeights::JERK, &fixed, &prior)
+            };
             for f in s..e {
                 let m = pats[f - s];
                 for (i, &c) in members.iter().enumerate() {
@@ -1145,7 +1235,7 @@ fn sibling_hints(
             }
         }
     }
-    out
+    GroupHints { bits: out, margin }
 }
 
 /// Above this misfit ([`pair_misfit`]) in a frame, beyond what the click noise explains, a rigid

@@ -1,0 +1,141 @@
+//! Which proposed near/far bit to ask the animator about: the one whose answer is likely to
+//! change the most. The inference's margins ([`ShotSolution::doubt`]) say how sure each proposed
+//! bit is; a bone read the other way over a stretch of frames has one margin all along it (the
+//! cheapest other course flips the whole stretch), so the stretches are weighed whole: how likely
+//! the reading is wrong, from its margin, times how much of the pose it would move.
+
+use super::ShotSolution;
+use crate::skeleton::Skeleton;
+
+/// Below this share of its length a bone is in the picture plane: its bit moves little, and an
+/// animator can hardly tell it.
+pub const IN_PLANE: f64 = 0.3;
+
+/// The margin at which a reading is wrong about half as often as a coin would be (measured on
+/// the accuracy benchmark, 1 px, first-frame bits, bones out of the plane: margins under 0.1 are
+/// wrong 45 % of the time, 0.1-0.5 33 %, 0.5-1 5 %, above 2 under 1 %).
+pub const DOUBT_SCALE: f64 = 0.4;
+
+/// How likely a proposed bit with margin `d` is wrong (a fit to the benchmark's rates).
+pub fn wrong_chance(d: f64) -> f64 {
+    0.5 / (1.0 + (d / DOUBT_SCALE).powi(3))
+}
+
+/// The frame and joint to ask about: of every stretch of frames a bone is proposed on one
+/// margin (out of the picture plane), the one whose likely wrongness times the depth it carries
+/// (twice the bone's depth, over the frames, for every joint below it) is largest; its frame
+/// where the bone is furthest out of the plane. `None` without margins or a proposed bit out of
+/// the plane.
+pub fn most_doubtful(skel: &Skeleton, sol: &ShotSolution) -> Option<(usize, usize)> {
+    let nj = skel.len();
+    let carried: Vec<f64> = (0..nj)
+        .map(|j| (0..nj).filter(|&k| skel.is_descendant(k, j)).count() as f64)
+        .collect();
+    let mut best: Option<(f64, usize, usize)> = None;
+    for j in 0..nj {
+        let Some(p) = skel.joints[j].parent else {
+            continue;
+        };
+        let r = skel.bone_length(j);
+        // The current stretch: its margin, the depth it carries, its frame furthest out.
+        let mut run: Option<(f64, f64, usize, f64)> = None;
+        let mut close = |run: &mut Option<(f64, f64, usize, f64)>| {
+            if let Some((d, mass, f, _)) = run.take() {
+                let score = wrong_chance(d) * mass * carried[j];
+                if best.is_none_or(|b| score > b.0) {
+                    best = Some((score, f, j));
+                }
+            }
+        };
+        for (f, (row, pose)) in sol.doubt.iter().zip(&sol.poses).enumerate() {
+            let d = row.get(j).copied().unwrap_or(f64::INFINITY);
+            let dz = match (pose.joints[j], pose.joints[p]) {
+                (Some(a), Some(b)) => (a.z - b.z).abs(),
+                _ => 0.0,
+            };
+            if !d.is_finite() || dz <= IN_PLANE * r {
+                close(&mut run);
+                continue;
+            }
+            match &mut run {
+                Some((rd, mass, at, far)) if (d - *rd).abs() <= 1e-6 * (1.0 + *rd) => {
+                    *mass += 2.0 * dz;
+                    if dz > *far {
+                        (*at, *far) = (f, dz);
+                    }
+                }
+                _ => {
+                    close(&mut run);
+                    run = Some((d, 2.0 * dz, f, dz));
+                }
+            }
+        }
+        close(&mut run);
+    }
+    best.map(|(_, f, j)| (f, j))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::skeleton::registry::load_skeleton;
+    use crate::solve::FramePose;
+    use glam::DVec3;
+
+    #[test]
+    fn the_long_doubtful_stretch_of_a_limb_is_asked_before_a_short_one_or_a_sure_one() {
+        let skel = load_skeleton("human").unwrap();
+        let nj = skel.len();
+        let n = 30;
+        let knee = skel.index_of("LeftKnee").unwrap();
+        let wrist = skel.index_of("LeftWrist").unwrap();
+        let elbow = skel.index_of("LeftElbow").unwrap();
+        let rest = skel.rest_positions();
+        // Every bone out of the plane by half its length.
+        let poses: Vec<FramePose> = (0..n)
+            .map(|_| {
+                let mut p = FramePose::absent(nj);
+                p.joints[0] = Some(rest[0]);
+                for j in 1..nj {
+                    let par = skel.joints[j].parent.unwrap();
+                    let r = skel.bone_length(j);
+                    p.joints[j] = Some(p.joints[par].unwrap() + DVec3::new(0.0, 0.0, 0.5 * r));
+                }
+                p
+            })
+            .collect();
+        let mut doubt = vec![vec![f64::INFINITY; nj]; n];
+        // A sure knee; a wrist doubtful for 3 frames; an elbow (carrying the wrist) for 20.
+        for (f, row) in doubt.iter_mut().enumerate() {
+            row[knee] = 5.0;
+            if (5..8).contains(&f) {
+                row[wrist] = 0.01;
+            }
+            if (10..30).contains(&f) {
+                row[elbow] = 0.05;
+            }
+        }
+        let mut sol = ShotSolution {
+            poses,
+            doubt,
+            ..Default::default()
+        };
+        let (f, j) = most_doubtful(&skel, &sol).unwrap();
+        assert_eq!(j, elbow);
+        assert!((10..30).contains(&f));
+        // Answered (a user bit: infinite), the wrist is next; then the knee; then nothing.
+        for row in sol.doubt.iter_mut() {
+            row[elbow] = f64::INFINITY;
+        }
+        assert_eq!(most_doubtful(&skel, &sol).map(|x| x.1), Some(wrist));
+        for row in sol.doubt.iter_mut() {
+            row[wrist] = f64::INFINITY;
+        }
+        assert_eq!(most_doubtful(&skel, &sol).map(|x| x.1), Some(knee));
+        for row in sol.doubt.iter_mut() {
+            row[knee] = f64::INFINITY;
+        }
+        assert_eq!(most_doubtful(&skel, &sol), None);
+        assert!(wrong_chance(0.0) == 0.5 && wrong_chance(2.0) < 0.01);
+    }
+}
