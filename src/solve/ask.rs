@@ -32,7 +32,7 @@ pub fn most_doubtful(skel: &Skeleton, sol: &ShotSolution) -> Option<(usize, usiz
         .map(|j| (0..nj).filter(|&k| skel.is_descendant(k, j)).count() as f64)
         .collect();
     let mut best: Option<(f64, usize, usize)> = None;
-    for j in 0..nj {
+    for (j, &below) in carried.iter().enumerate() {
         let Some(p) = skel.joints[j].parent else {
             continue;
         };
@@ -41,7 +41,7 @@ pub fn most_doubtful(skel: &Skeleton, sol: &ShotSolution) -> Option<(usize, usiz
         let mut run: Option<(f64, f64, usize, f64)> = None;
         let mut close = |run: &mut Option<(f64, f64, usize, f64)>| {
             if let Some((d, mass, f, _)) = run.take() {
-                let score = wrong_chance(d) * mass * carried[j];
+                let score = wrong_chance(d) * mass * below;
                 if best.is_none_or(|b| score > b.0) {
                     best = Some((score, f, j));
                 }
