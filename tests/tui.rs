@@ -133,6 +133,57 @@ fn flip_turns_a_proposed_bit_into_the_users_opposite_one() {
     assert!(a.status.contains("root"), "{}", a.status);
 }
 
+/// A human turned 30 degrees from the camera, still, on every frame of a shot: its limbs leave
+/// the picture plane, and with no bit given every one of them is a guess.
+fn turned_session(frames: usize) -> Session {
+    let sk = load_skeleton("human").unwrap();
+    let mut file = SessionFile::new(
+        "human",
+        FrameSource {
+            frame_count: Some(frames),
+            ..FrameSource::default()
+        },
+    );
+    let rest = sk.rest_positions();
+    let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
+    for f in 0..frames {
+        let fa = file.frames.entry(f).or_default();
+        fa.key = true;
+        for (j, p) in rest.iter().enumerate() {
+            let x = c * p.x + s * p.z;
+            fa.joints.insert(
+                sk.name(j).to_string(),
+                JointMark::at(254.0 + x * 250.0, 330.0 - p.y * 250.0),
+            );
+        }
+    }
+    Session::new(file, sk, frames)
+}
+
+#[test]
+fn b_asks_for_the_least_sure_bit_and_y_keeps_it() {
+    let mut a = app_with(turned_session(6), false);
+    keys(&mut a, &["b"]);
+    let (f, j, name) = (a.frame, a.joint, a.joint_name());
+    assert!(a.status.contains("nearer or farther"), "{}", a.status);
+    let (proposed, src) = a.bit_of(j).unwrap();
+    assert_eq!(src, BitSource::Proposed);
+    // y keeps the proposed bit as the user's; the next question is about another bit.
+    keys(&mut a, &["y"]);
+    assert_eq!(
+        mark(&a, &name).unwrap().depth,
+        Some((proposed, BitSource::User))
+    );
+    keys(&mut a, &["y"]);
+    assert!(a.status.contains("already yours"), "{}", a.status);
+    keys(&mut a, &["b"]);
+    assert_ne!((a.frame, a.joint), (f, j));
+    // Nothing to ask about before anything is placed.
+    let mut empty = app_with(session(3, false), false);
+    keys(&mut empty, &["b"]);
+    assert!(empty.status.contains("no proposed bit"), "{}", empty.status);
+}
+
 #[test]
 fn occluded_delete_key_and_copy() {
     let mut a = app_with(session(3, true), true);

@@ -295,6 +295,23 @@ impl Session {
             &self.solve_options(),
         )
     }
+
+    /// The proposed near/far bit the solve is least sure of, where an answer is worth most
+    /// ([`crate::solve::ask::most_doubtful`]): its frame and joint, and the bit proposed.
+    pub fn most_doubtful_bit(&self) -> Option<(usize, usize, crate::solve::Depth)> {
+        let options = SolveOptions {
+            doubts: true,
+            ..self.solve_options()
+        };
+        let solved = solve_observations(
+            &self.skeleton,
+            &self.observations(),
+            &self.times(),
+            &options,
+        )?;
+        let (f, j) = crate::solve::ask::most_doubtful(&self.skeleton, &solved.solution)?;
+        Some((f, j, *solved.solution.bits.get(f)?.get(j)?))
+    }
 }
 
 #[cfg(test)]

@@ -569,33 +569,74 @@ impl App {
     }
 
     pub fn flip_bit(&mut self) {
+        if let Some(current) = self.bit_to_set() {
+            self.set_bit(current.map_or(Depth::Far, |b| b.0).flipped());
+        }
+    }
+
+    /// Keeps the selected joint's proposed near/far bit as the user's own.
+    pub fn keep_bit(&mut self) {
+        match self.bit_to_set() {
+            Some(Some((d, BitSource::Proposed))) => self.set_bit(d),
+            Some(Some((_, BitSource::User))) => {
+                self.status = format!(
+                    "{}: the bit is already yours (f flips it)",
+                    self.joint_name()
+                )
+            }
+            Some(None) => self.status = format!("{}: no bit proposed yet", self.joint_name()),
+            None => {}
+        }
+    }
+
+    /// The selected joint's bit, when it can be given one (else why not, in the status line).
+    fn bit_to_set(&mut self) -> Option<Option<(Depth, BitSource)>> {
         let j = self.joint;
         let name = self.joint_name();
         if self.session().skeleton.joints[j].parent.is_none() {
             self.status = format!("{name} is the root: it has no near/far bit (see root depth: r)");
-            return;
+            return None;
         }
-        let Some(mark) = self.mark_of(j) else {
+        if self.mark_of(j).is_none() {
             self.status = format!("place {name} first");
+            return None;
+        }
+        Some(self.bit_of(j))
+    }
+
+    /// Makes `new` the selected (placed) joint's bit, the user's.
+    fn set_bit(&mut self, new: Depth) {
+        let name = self.joint_name();
+        let Some(mark) = self.mark_of(self.joint) else {
             return;
         };
-        let current = self.bit_of(j).map(|b| b.0).unwrap_or(Depth::Far);
-        let new = current.flipped();
         let m = JointMark {
             depth: Some((new, BitSource::User)),
             ..mark
         };
         let e = self.session().file.edit_joint(self.frame, &name, Some(m));
         if self.apply(e) {
-            self.status = format!(
-                "{name}: {}",
-                if new == Depth::Near {
-                    "near (in front of its parent, toward the viewer)"
-                } else {
-                    "far (behind its parent, away from the viewer)"
-                }
-            );
+            self.status = format!("{name}: {}", bit_words(new));
         }
+    }
+
+    /// Goes to the proposed bit the solve is least sure of and asks about it.
+    pub fn ask_bit(&mut self) {
+        let Some((f, j, d)) = self.session().most_doubtful_bit() else {
+            self.status = "no proposed bit to ask about: those out of the picture plane are sure \
+                           (or yours)"
+                .into();
+            return;
+        };
+        self.goto_frame(f);
+        self.select_joint(j);
+        let sk = &self.session().skeleton;
+        let parent = sk.joints[j].parent.map_or("", |p| sk.name(p)).to_string();
+        self.status = format!(
+            "{}: nearer or farther than {parent}? proposed {} (y keeps it, f flips it)",
+            self.joint_name(),
+            bit_words(d)
+        );
     }
 
     pub fn toggle_occluded(&mut self) {
@@ -1215,4 +1256,12 @@ fn blank_canvas(s: &crate::session::Session) -> (u32, u32) {
         }
     }
     (w.min(1e6) as u32, h.min(1e6) as u32)
+}
+
+/// A bit in words, for the status line.
+fn bit_words(d: Depth) -> &'static str {
+    match d {
+        Depth::Near => "near (in front of its parent, toward the viewer)",
+        Depth::Far => "far (behind its parent, away from the viewer)",
+    }
 }

@@ -206,6 +206,20 @@ pub static COMMANDS: &[Command] = &[
         run: App::flip_bit,
     },
     Command {
+        name: "keep_bit",
+        group: JOINTS,
+        doc: "keep the joint's proposed near/far bit as yours",
+        keys: &["y"],
+        run: App::keep_bit,
+    },
+    Command {
+        name: "ask_bit",
+        group: JOINTS,
+        doc: "ask: go to the proposed bit the solve is least sure of",
+        keys: &["b"],
+        run: App::ask_bit,
+    },
+    Command {
         name: "toggle_occluded",
         group: JOINTS,
         doc: "mark / unmark the selected joint occluded",
