@@ -242,3 +242,54 @@ fn the_accuracy_benchmark_gives_key_frame_bits() {
         assert!(err.contains(&format!("--bits: unknown '{bad}'")), "{err}");
     }
 }
+
+/// `--ask N` lists the proposed bits most worth checking: none when every bit is given; with
+/// the first frame's bits only, N lines naming a frame, a joint and the bit proposed, and the
+/// positions written as without it.
+#[test]
+fn ask_lists_the_proposed_bits_most_worth_checking() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |input: &std::path::Path, ask: bool, out: &std::path::Path| {
+        let mut c = celcap();
+        c.arg("solve")
+            .arg(input)
+            .args(["--skeleton", "tests/data/jumping_jacks.bvh", "-o"])
+            .arg(out);
+        if ask {
+            c.args(["--ask", "3"]);
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).to_string()
+    };
+    let every = run(
+        std::path::Path::new("sessions/example-keypoints.json"),
+        true,
+        &dir.path().join("a.json"),
+    );
+    assert!(every.contains("0 proposed bits worth checking"), "{every}");
+    let mut v: Value =
+        serde_json::from_str(&std::fs::read_to_string("sessions/example-keypoints.json").unwrap())
+            .unwrap();
+    for f in v["frames"].as_array_mut().unwrap().iter_mut().skip(1) {
+        f.as_object_mut().unwrap().remove("depth");
+    }
+    let kp = dir.path().join("first.json");
+    std::fs::write(&kp, v.to_string()).unwrap();
+    let (with, without) = (dir.path().join("w.json"), dir.path().join("wo.json"));
+    let err = run(&kp, true, &with);
+    let lines: Vec<&str> = err
+        .lines()
+        .filter(|l| l.trim_start().starts_with("frame"))
+        .collect();
+    assert_eq!(lines.len(), 3, "{err}");
+    for l in &lines {
+        assert!(l.contains("(against"), "{l}");
+        assert!(l.ends_with("near") || l.ends_with("far"), "{l}");
+    }
+    run(&kp, false, &without);
+    assert_eq!(
+        std::fs::read_to_string(&with).unwrap(),
+        std::fs::read_to_string(&without).unwrap()
+    );
+}

@@ -70,12 +70,21 @@ pub struct SolveArgs {
     /// session as proposed bits (`near?`/`far?`) and save it.
     #[arg(long)]
     pub write_proposed: bool,
+    /// List on stderr the N proposed near/far bits most worth checking by eye (where the solve
+    /// is least sure and a wrong guess moves the most), one line each: frame index, joint, the
+    /// bit proposed. Give those bits in the input and solve again.
+    #[arg(long, value_name = "N")]
+    pub ask: Option<usize>,
 }
 
 pub fn run(a: &SolveArgs) -> Result<()> {
-    let shot = a.shot.load()?;
+    let mut shot = a.shot.load()?;
+    shot.options.doubts = a.ask.is_some();
     let solved = shot.solve()?;
     report(&solved, &shot, a.verbose);
+    if let Some(n) = a.ask {
+        ask_report(&solved, &shot, n);
+    }
     if shot.session.is_some() {
         session_report(&solved, &shot);
     }
@@ -133,6 +142,30 @@ pub fn report(solved: &Solved, shot: &Shot, verbose: bool) {
                 }
             );
         }
+    }
+}
+
+/// The `n` proposed bits most worth checking, on stderr.
+fn ask_report(solved: &Solved, shot: &Shot, n: usize) {
+    let sk = &shot.skeleton;
+    let sol = &solved.solution;
+    let list = crate::solve::ask::doubtful_bits(sk, sol);
+    eprintln!(
+        "celcap: {} proposed bits worth checking (of {} stretches a guess covers)",
+        list.len().min(n),
+        list.len()
+    );
+    for d in list.iter().take(n) {
+        let parent = sk.joints[d.joint].parent.map_or("", |p| sk.name(p));
+        let bit = match sol.bits[d.frame][d.joint] {
+            crate::solve::Depth::Near => "near",
+            crate::solve::Depth::Far => "far",
+        };
+        eprintln!(
+            "  frame {:>5}: {} (against {parent}) proposed {bit}",
+            shot.indices.get(d.frame).copied().unwrap_or(d.frame),
+            sk.name(d.joint)
+        );
     }
 }
 

@@ -1,8 +1,10 @@
 //! Which proposed near/far bit to ask the animator about: the one whose answer is likely to
 //! change the most. The inference's margins ([`ShotSolution::doubt`]) say how sure each proposed
-//! bit is; a bone read the other way over a stretch of frames has one margin all along it (the
-//! cheapest other course flips the whole stretch), so the stretches are weighed whole: how likely
-//! the reading is wrong, from its margin, times how much of the pose it would move.
+//! bit is; the cheapest other course flips a whole stretch of frames, all of it on one margin, and
+//! one answer settles the stretch, so the stretches (a bone out of the picture plane on one side,
+//! on one margin) are weighed whole: how likely the reading is wrong, from its margin, times how
+//! much of the pose it would move. (Stretches joined across changes of margin, weighed by the
+//! least, asked worse on the benchmark: ten seeds, 40 answers, 30.3 mm against 26.7.)
 
 use super::ShotSolution;
 use crate::skeleton::Skeleton;
@@ -21,44 +23,60 @@ pub fn wrong_chance(d: f64) -> f64 {
     0.5 / (1.0 + (d / DOUBT_SCALE).powi(3))
 }
 
-/// The frame and joint to ask about: of every stretch of frames a bone is proposed on one
-/// margin (out of the picture plane), the one whose likely wrongness times the depth it carries
-/// (twice the bone's depth, over the frames, for every joint below it) is largest; its frame
-/// where the bone is furthest out of the plane. `None` without margins or a proposed bit out of
-/// the plane.
-pub fn most_doubtful(skel: &Skeleton, sol: &ShotSolution) -> Option<(usize, usize)> {
+/// A proposed bit worth asking about: a stretch of frames where a bone is proposed out of the
+/// picture plane on one side, on one margin.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Doubtful {
+    /// The stretch's frame where the bone is furthest out of the picture plane.
+    pub frame: usize,
+    pub joint: usize,
+    /// How likely the stretch is read wrong, times the depth it carries (twice the bone's
+    /// depth, summed over its frames, for every joint below it; skeleton units).
+    pub stake: f64,
+}
+
+/// Every stretch of frames a bone is proposed out of the picture plane on one side and one
+/// margin, the most worth asking about first: the likely wrongness times the depth it carries. Empty
+/// without margins or a proposed bit out of the plane.
+pub fn doubtful_bits(skel: &Skeleton, sol: &ShotSolution) -> Vec<Doubtful> {
     let nj = skel.len();
     let carried: Vec<f64> = (0..nj)
         .map(|j| (0..nj).filter(|&k| skel.is_descendant(k, j)).count() as f64)
         .collect();
-    let mut best: Option<(f64, usize, usize)> = None;
+    let mut out = Vec::new();
     for (j, &below) in carried.iter().enumerate() {
         let Some(p) = skel.joints[j].parent else {
             continue;
         };
         let r = skel.bone_length(j);
-        // The current stretch: its margin, the depth it carries, its frame furthest out.
-        let mut run: Option<(f64, f64, usize, f64)> = None;
-        let mut close = |run: &mut Option<(f64, f64, usize, f64)>| {
-            if let Some((d, mass, f, _)) = run.take() {
-                let score = wrong_chance(d) * mass * below;
-                if best.is_none_or(|b| score > b.0) {
-                    best = Some((score, f, j));
-                }
+        // The current stretch (the bone out of the plane on one side, proposed, on one margin):
+        // its margin, the depth it carries, its frame furthest out, its side.
+        let mut run: Option<(f64, f64, usize, f64, bool)> = None;
+        let mut close = |run: &mut Option<(f64, f64, usize, f64, bool)>| {
+            if let Some((d, mass, frame, _, _)) = run.take() {
+                out.push(Doubtful {
+                    frame,
+                    joint: j,
+                    stake: wrong_chance(d) * mass * below,
+                });
             }
         };
         for (f, (row, pose)) in sol.doubt.iter().zip(&sol.poses).enumerate() {
             let d = row.get(j).copied().unwrap_or(f64::INFINITY);
-            let dz = match (pose.joints[j], pose.joints[p]) {
-                (Some(a), Some(b)) => (a.z - b.z).abs(),
+            let z = match (pose.joints[j], pose.joints[p]) {
+                (Some(a), Some(b)) => a.z - b.z,
                 _ => 0.0,
             };
+            let (dz, near) = (z.abs(), z > 0.0);
             if !d.is_finite() || dz <= IN_PLANE * r {
                 close(&mut run);
                 continue;
             }
             match &mut run {
-                Some((rd, mass, at, far)) if (d - *rd).abs() <= 1e-6 * (1.0 + *rd) => {
+                // One margin all along: the other course flips the stretch whole.
+                Some((rd, mass, at, far, side))
+                    if *side == near && (d - *rd).abs() <= 1e-6 * (1.0 + *rd) =>
+                {
                     *mass += 2.0 * dz;
                     if dz > *far {
                         (*at, *far) = (f, dz);
@@ -66,13 +84,19 @@ pub fn most_doubtful(skel: &Skeleton, sol: &ShotSolution) -> Option<(usize, usiz
                 }
                 _ => {
                     close(&mut run);
-                    run = Some((d, 2.0 * dz, f, dz));
+                    run = Some((d, 2.0 * dz, f, dz, near));
                 }
             }
         }
         close(&mut run);
     }
-    best.map(|(_, f, j)| (f, j))
+    out.sort_by(|a, b| b.stake.total_cmp(&a.stake));
+    out
+}
+
+/// The frame and joint to ask about first ([`doubtful_bits`]).
+pub fn most_doubtful(skel: &Skeleton, sol: &ShotSolution) -> Option<(usize, usize)> {
+    doubtful_bits(skel, sol).first().map(|d| (d.frame, d.joint))
 }
 
 #[cfg(test)]
