@@ -61,27 +61,13 @@ pub fn infer_signs_stacked(
     infer(z, dim, base, own, wts, fixed, prior, false).0
 }
 
-/// [`infer_signs_stacked`], and per frame how sure the choice is: the cost of the cheapest course
-/// with the other sign at that frame less that of the chosen course (min-marginals: the other
-/// course may flip any stretch of frames around it, so a whole pass read the other way is what
-/// it weighs). 0 is a tie; infinite where the user's bit decides.
+/// [`infer_signs_stacked`], and with `want_margins` per frame how sure the choice is: the cost
+/// of the cheapest course with the other sign at that frame less that of the chosen course
+/// (min-marginals: the other course may flip any stretch of frames around it, so a whole pass
+/// read the other way is what it weighs). 0 is a tie; infinite where the user's bit decides
+/// (`None`: not asked for, or every frame's bit given).
 #[allow(clippy::too_many_arguments)]
-pub fn infer_signs_with_margins(
-    z: &[f64],
-    dim: usize,
-    base: Option<&[f64]>,
-    own: f64,
-    wts: OrderWeights,
-    fixed: &[Option<Depth>],
-    prior: &[[f64; 2]],
-) -> (Vec<Depth>, Vec<f64>) {
-    let (signs, margins) = infer(z, dim, base, own, wts, fixed, prior, true);
-    let n = signs.len();
-    (signs, margins.unwrap_or_else(|| vec![f64::INFINITY; n]))
-}
-
-#[allow(clippy::too_many_arguments)]
-fn infer(
+pub fn infer(
     z: &[f64],
     dim: usize,
     base: Option<&[f64]>,
@@ -519,7 +505,8 @@ mod tests {
             prop_assume!(fixed.iter().any(|b| b.is_none()));
             let prior: Vec<[f64; 2]> = (0..n).map(|f| [0.0, 0.1 * vals[f + 10]]).collect();
             let (signs, margins) =
-                infer_signs_with_margins(&z, dim, base, 0.7, OrderWeights::JERK, &fixed, &prior);
+                infer(&z, dim, base, 0.7, OrderWeights::JERK, &fixed, &prior, true);
+            let margins = margins.unwrap();
             let mut best = vec![[f64::INFINITY; 2]; n];
             for m in 0..(1usize << n) {
                 let s: Vec<usize> = (0..n).map(|i| (m >> i) & 1).collect();
@@ -550,8 +537,8 @@ mod tests {
             .collect();
         let mut fixed = vec![None; 40];
         fixed[0] = Some(Depth::Near);
-        let (signs, m) =
-            infer_signs_with_margins(&z, 1, None, 1.0, OrderWeights::JERK, &fixed, &[]);
+        let (signs, m) = infer(&z, 1, None, 1.0, OrderWeights::JERK, &fixed, &[], true);
+        let m = m.unwrap();
         assert!(m[0].is_infinite());
         assert!(m.iter().all(|&x| x >= 0.0));
         // The frames after the pass are decided by the pass alone: all equally (un)sure, and

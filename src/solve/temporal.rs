@@ -26,7 +26,7 @@ use glam::{DMat3, DVec2, DVec3};
 
 use super::depth_fit::fit_depths;
 use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
-use super::infer::{infer_signs_stacked, infer_signs_with_margins, OrderWeights};
+use super::infer::{infer, OrderWeights};
 use super::par::{map_chunks, run_graph};
 use super::prior::{
     crossing_cost, fold_costs, frame_rotation, hinge_side, hinges, pair_misfit, reading_cos,
@@ -940,32 +940,19 @@ fn solve_bone(
         let base: Vec<f64> = (s..e).map(|f| parent_z[f]).collect();
         // The user's bits, else what the bone's sibling group says.
         let constraints: Vec<Option<Depth>> = (s..e).map(|f| fixed[f - s].or(hint[f])).collect();
-        let signs = if params.margins {
-            let (signs, m) = infer_signs_with_margins(
-                &depth_abs,
-                1,
-                Some(&base),
-                params.own_weight,
-                OrderWeights::JERK,
-                &constraints,
-                &prior,
-            );
-            let unit = (r * r).max(1e-300);
-            for (k, m) in m.iter().enumerate() {
-                out.margin[s + k] = m / unit;
-            }
-            signs
-        } else {
-            infer_signs_stacked(
-                &depth_abs,
-                1,
-                Some(&base),
-                params.own_weight,
-                OrderWeights::JERK,
-                &constraints,
-                &prior,
-            )
-        };
+        let (signs, margins) = infer(
+            &depth_abs,
+            1,
+            Some(&base),
+            params.own_weight,
+            OrderWeights::JERK,
+            &constraints,
+            &prior,
+            params.margins,
+        );
+        for (k, m) in margins.iter().flatten().enumerate() {
+            out.margin[s + k] = m / (r * r).max(1e-300);
+        }
         last_sign = signs.last().copied();
         let mut z: Vec<f64> = depth_abs
             .iter()
@@ -1211,17 +1198,20 @@ fn sibling_hints(
                     }
                 }
             }
-            let g = if margins {
-                let (g, m) =
-                    infer_signs_with_margins(&z, k, None, 1.0, OrderWeights::JERK, &fixed, &prior);
-                let unit: f64 = members.iter().map(|&c| skel.bone_length(c).powi(2)).sum();
-                for (f, m) in (s..e).zip(m) {
-                    margin[f] = m / unit.max(1e-300);
-                }
-                g
-            } else {
-                infer_signs_stacked(&z, k, None, 1.0, OrderWeights::JERK, &fixed, &prior)
-            };
+            let (g, m) = infer(
+                &z,
+                k,
+                None,
+                1.0,
+                OrderWeights::JERK,
+                &fixed,
+                &prior,
+                margins,
+            );
+            let unit: f64 = members.iter().map(|&c| skel.bone_length(c).powi(2)).sum();
+            for (f, m) in (s..e).zip(m.iter().flatten()) {
+                margin[f] = m / unit.max(1e-300);
+            }
             for f in s..e {
                 let m = pats[f - s];
                 for (i, &c) in members.iter().enumerate() {
