@@ -60,6 +60,15 @@ fn bench(c: &mut Criterion) {
         "solve_observations 1000x31 1px first-bits given-scale",
         |b| b.iter(|| solve_observations(&skel, &frames, &times, &given).unwrap()),
     );
+    // What the annotator's `b` (ask for a bit) and `solve --ask` cost: the margins too.
+    let doubts = SolveOptions {
+        doubts: true,
+        ..given.clone()
+    };
+    c.bench_function(
+        "solve_observations 1000x31 1px first-bits given-scale with doubts",
+        |b| b.iter(|| solve_observations(&skel, &frames, &times, &doubts).unwrap()),
+    );
 }
 
 criterion_group!(benches, bench);

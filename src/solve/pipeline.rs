@@ -29,8 +29,8 @@ pub struct SolveOptions {
     /// Smoothing strength: the click noise to assume, in pixels (standard deviation). `None`:
     /// estimated from the shot; `Some(0.0)`: the paper's per-frame answer.
     pub smoothing: Option<f64>,
-    /// Also work out how sure each proposed near/far bit is ([`ShotSolution::doubt`]; costs
-    /// about as much again as the inference).
+    /// Also work out how sure each proposed near/far bit is ([`ShotSolution::doubt`]; about
+    /// 0.4 ms more on 1000 frames of 31 joints, `benches/solver.rs`).
     pub doubts: bool,
 }
 
