@@ -4,7 +4,8 @@
 //! one answer settles the stretch, so the stretches (a bone out of the picture plane on one side,
 //! on one margin) are weighed whole: how likely the reading is wrong, from its margin, times how
 //! much of the pose it would move. (Stretches joined across changes of margin, weighed by the
-//! least, asked worse on the benchmark: ten seeds, 40 answers, 30.3 mm against 26.7.)
+//! least, asked worse on the benchmark: ten seeds, 40 answers, 30.3 mm against 26.7, both with
+//! the margin unit 0.4.)
 
 use super::ShotSolution;
 use crate::skeleton::Skeleton;
@@ -13,10 +14,12 @@ use crate::skeleton::Skeleton;
 /// animator can hardly tell it.
 pub const IN_PLANE: f64 = 0.3;
 
-/// The margin at which a reading is wrong about half as often as a coin would be (measured on
-/// the accuracy benchmark, 1 px, first-frame bits, bones out of the plane: margins under 0.1 are
-/// wrong 45 % of the time, 0.1-0.5 33 %, 0.5-1 5 %, above 2 under 1 %).
-pub const DOUBT_SCALE: f64 = 0.4;
+/// The margin at which a reading is wrong about half as often as a coin would be. Measured on
+/// the accuracy benchmark (1 px, first-frame bits, seed 1, bones out of the plane, by tenths of
+/// the margins): under 0.19 wrong 45 % of the time, 0.19-1.0 33 %, 1.0-2.6 5 %, 2.6-6.4 2 %,
+/// above that under 1 %. Asking with 1.0 (ten seeds, 10 / 40 answers): 32.2 / 26.1 mm; with 0.4
+/// 32.0 / 26.7, with 2.0 32.5 / 26.5.
+pub const DOUBT_SCALE: f64 = 1.0;
 
 /// How likely a proposed bit with margin `d` is wrong (a fit to the benchmark's rates).
 pub fn wrong_chance(d: f64) -> f64 {
@@ -160,6 +163,6 @@ mod tests {
             row[knee] = f64::INFINITY;
         }
         assert_eq!(most_doubtful(&skel, &sol), None);
-        assert!(wrong_chance(0.0) == 0.5 && wrong_chance(2.0) < 0.01);
+        assert!(wrong_chance(0.0) == 0.5 && wrong_chance(5.0) < 0.01);
     }
 }

@@ -188,8 +188,6 @@ pub fn infer(
         wts,
         unary: &unary,
     };
-    // The loop over the components compiled for the common sizes (a bone alone, small sibling
-    // groups): the same arithmetic, without the per-component bookkeeping.
     let mut rec = want_margins.then(|| Record {
         cost: vec![[f64::INFINITY; 8]; n],
         step: vec![[[f64::INFINITY; 8]; 2]; n],
@@ -197,6 +195,8 @@ pub fn infer(
     if let Some(r) = rec.as_mut() {
         r.cost[2] = cost;
     }
+    // The loop over the components compiled for the common sizes (a bone alone, small sibling
+    // groups): the same arithmetic, without the per-component bookkeeping.
     match dim {
         1 => dp.run::<1>(1, &mut cost, &mut back, rec.as_mut()),
         2 => dp.run::<2>(2, &mut cost, &mut back, rec.as_mut()),
@@ -219,7 +219,7 @@ pub fn infer(
     (out, margins)
 }
 
-/// What the forward pass of [`infer_signs_stacked`] leaves for the margins: per frame f (from 2)
+/// What the forward pass of [`infer`] leaves for the margins: per frame f (from 2)
 /// the cheapest cost of frames 0..=f per state, and (from 3) the cost of the step into each
 /// state from its two predecessors (s_{f-3} = near, far).
 struct Record {
