@@ -136,6 +136,11 @@ fn flip_turns_a_proposed_bit_into_the_users_opposite_one() {
 /// A human turned 30 degrees from the camera, still, on every frame of a shot: its limbs leave
 /// the picture plane, and with no bit given every one of them is a guess.
 fn turned_session(frames: usize) -> Session {
+    turned_session_on(frames, |_| true)
+}
+
+/// [`turned_session`] placed on the key frames `key(f)` only (the others in-betweens).
+fn turned_session_on(frames: usize, key: impl Fn(usize) -> bool) -> Session {
     let sk = load_skeleton("human").unwrap();
     let mut file = SessionFile::new(
         "human",
@@ -146,7 +151,7 @@ fn turned_session(frames: usize) -> Session {
     );
     let rest = sk.rest_positions();
     let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
-    for f in 0..frames {
+    for f in (0..frames).filter(|&f| key(f)) {
         let fa = file.frames.entry(f).or_default();
         fa.key = true;
         for (j, p) in rest.iter().enumerate() {
@@ -178,6 +183,24 @@ fn b_asks_for_the_least_sure_bit_and_y_keeps_it() {
     assert!(a.status.contains("already yours"), "{}", a.status);
     keys(&mut a, &["b"]);
     assert_ne!((a.frame, a.joint), (f, j));
+    // With in-betweens, only a frame where the joint is placed is asked about (a bit is given on
+    // a mark).
+    let mut keyed = app_with(turned_session_on(9, |f| f % 4 == 0), false);
+    for _ in 0..3 {
+        keys(&mut keyed, &["b"]);
+        assert!(
+            keyed.frame % 4 == 0,
+            "frame {}: {}",
+            keyed.frame,
+            keyed.status
+        );
+        keys(&mut keyed, &["y"]);
+        assert!(
+            keyed.status.contains(" near") || keyed.status.contains(" far"),
+            "{}",
+            keyed.status
+        );
+    }
     // Nothing to ask about before anything is placed.
     let mut empty = app_with(session(3, false), false);
     keys(&mut empty, &["b"]);

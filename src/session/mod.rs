@@ -297,7 +297,8 @@ impl Session {
     }
 
     /// The proposed near/far bit the solve is least sure of, where an answer is worth most
-    /// ([`crate::solve::ask::most_doubtful`]): its frame and joint, and the bit proposed.
+    /// ([`crate::solve::ask::doubtful_bits`]), on a frame where the joint is placed (a bit is
+    /// given on a mark; an in-between takes its key's): its frame and joint, and the bit proposed.
     pub fn most_doubtful_bit(&self) -> Option<(usize, usize, crate::solve::Depth)> {
         let options = SolveOptions {
             doubts: true,
@@ -309,8 +310,18 @@ impl Session {
             &self.times(),
             &options,
         )?;
-        let (f, j) = crate::solve::ask::most_doubtful(&self.skeleton, &solved.solution)?;
-        Some((f, j, *solved.solution.bits.get(f)?.get(j)?))
+        let placed = |f: usize, j: usize| {
+            self.file
+                .mark(f, self.skeleton.name(j))
+                .is_some_and(|m| m.at.is_some())
+        };
+        crate::solve::ask::doubtful_bits(&self.skeleton, &solved.solution)
+            .into_iter()
+            .find(|d| placed(d.frame, d.joint))
+            .and_then(|d| {
+                let bit = *solved.solution.bits.get(d.frame)?.get(d.joint)?;
+                Some((d.frame, d.joint, bit))
+            })
     }
 }
 
