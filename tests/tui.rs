@@ -185,11 +185,11 @@ fn b_asks_for_the_least_sure_bit_and_y_keeps_it() {
     assert_ne!((a.frame, a.joint), (f, j));
     // With in-betweens, only a frame where the joint is placed is asked about (a bit is given on
     // a mark).
-    let mut keyed = app_with(turned_session_on(9, |f| f % 4 == 0), false);
+    let mut keyed = app_with(turned_session_on(9, |f| f.is_multiple_of(4)), false);
     for _ in 0..3 {
         keys(&mut keyed, &["b"]);
         assert!(
-            keyed.frame % 4 == 0,
+            keyed.frame.is_multiple_of(4),
             "frame {}: {}",
             keyed.frame,
             keyed.status
