@@ -72,7 +72,8 @@ pub struct SolveArgs {
     pub write_proposed: bool,
     /// List on stderr the N proposed near/far bits most worth checking by eye (where the solve
     /// is least sure and a wrong guess moves the most), one line each: frame index, joint, the
-    /// bit proposed. Give those bits in the input and solve again.
+    /// bit proposed. Give those bits in the input and solve again. (In a session, only frames
+    /// with their own clicks.)
     #[arg(long, value_name = "N")]
     pub ask: Option<usize>,
 }
@@ -149,7 +150,20 @@ pub fn report(solved: &Solved, shot: &Shot, verbose: bool) {
 fn ask_report(solved: &Solved, shot: &Shot, n: usize) {
     let sk = &shot.skeleton;
     let sol = &solved.solution;
-    let list = crate::solve::ask::doubtful_bits(sk, sol);
+    // In a session, a bit is given on a frame with its own clicks (an in-between takes its
+    // key's).
+    let own = |f: usize| {
+        shot.session.as_ref().is_none_or(|s| {
+            matches!(
+                s.status.get(f),
+                Some(crate::session::FrameStatus::Key | crate::session::FrameStatus::Own)
+            )
+        })
+    };
+    let list: Vec<_> = crate::solve::ask::doubtful_bits(sk, sol)
+        .into_iter()
+        .filter(|d| own(d.frame))
+        .collect();
     eprintln!(
         "celcap: {} proposed bits worth checking (of {} stretches a guess covers)",
         list.len().min(n),
