@@ -171,10 +171,7 @@ fn ask_report(solved: &Solved, shot: &Shot, n: usize) {
     );
     for d in list.iter().take(n) {
         let parent = sk.joints[d.joint].parent.map_or("", |p| sk.name(p));
-        let bit = match sol.bits[d.frame][d.joint] {
-            crate::solve::Depth::Near => "near",
-            crate::solve::Depth::Far => "far",
-        };
+        let bit = sol.bits[d.frame][d.joint].name();
         eprintln!(
             "  frame {:>5}: {} (against {parent}) proposed {bit}",
             shot.indices.get(d.frame).copied().unwrap_or(d.frame),

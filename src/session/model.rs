@@ -191,13 +191,7 @@ impl fmt::Display for JointMark {
         }
         if let Some((d, src)) = self.depth {
             let q = if src == BitSource::Proposed { "?" } else { "" };
-            parts.push(format!(
-                "{}{q}",
-                match d {
-                    Depth::Near => "near",
-                    Depth::Far => "far",
-                }
-            ));
+            parts.push(format!("{}{q}", d.name()));
         }
         if self.occluded {
             parts.push("occluded".into());

@@ -22,7 +22,17 @@ const DEPTHS: [Depth; 2] = [Depth::Near, Depth::Far];
 /// bone's depth at frame f (bone units), `fixed[f]` the user's bit (a hard constraint) and
 /// `prior[f]` an extra cost for choosing near / far at that frame (`[0, 0]` for none).
 pub fn infer_signs(depth_abs: &[f64], fixed: &[Option<Depth>], prior: &[[f64; 2]]) -> Vec<Depth> {
-    infer_signs_stacked(depth_abs, 1, None, 1.0, OrderWeights::JERK, fixed, prior)
+    infer(
+        depth_abs,
+        1,
+        None,
+        1.0,
+        OrderWeights::JERK,
+        fixed,
+        prior,
+        false,
+    )
+    .0
 }
 
 /// Costs of the higher-order inference: weights of the squared velocity, acceleration and jerk
@@ -49,23 +59,12 @@ impl OrderWeights {
 /// component, the parent joint's depth relative to the root), the cost is shared between the
 /// depths' own differences (weight `own`) and those of their end joints (`base + z`, weight
 /// `1 - own`). A state holds the last three signs.
-pub fn infer_signs_stacked(
-    z: &[f64],
-    dim: usize,
-    base: Option<&[f64]>,
-    own: f64,
-    wts: OrderWeights,
-    fixed: &[Option<Depth>],
-    prior: &[[f64; 2]],
-) -> Vec<Depth> {
-    infer(z, dim, base, own, wts, fixed, prior, false).0
-}
-
-/// [`infer_signs_stacked`], and with `want_margins` per frame how sure the choice is: the cost
-/// of the cheapest course with the other sign at that frame less that of the chosen course
-/// (min-marginals: the other course may flip any stretch of frames around it, so a whole pass
-/// read the other way is what it weighs). 0 is a tie; infinite where the user's bit decides
-/// (`None`: not asked for, or every frame's bit given).
+///
+/// With `want_margins`, also per frame how sure the choice is: the cost of the cheapest course
+/// with the other sign at that frame less that of the chosen course (min-marginals: the other
+/// course may flip any stretch of frames around it, so a whole pass read the other way is what
+/// it weighs). 0 is a tie; infinite where the user's bit decides (`None`: not asked for, or
+/// every frame's bit given).
 #[allow(clippy::too_many_arguments)]
 pub fn infer(
     z: &[f64],
@@ -273,7 +272,7 @@ impl Record {
     }
 }
 
-/// The forward pass of [`infer_signs_stacked`] from frame 3 on: per state, the cheapest cost of
+/// The forward pass of [`infer`] from frame 3 on: per state, the cheapest cost of
 /// the frames so far and the sign of the frame that dropped out of it.
 struct Forward<'a> {
     z: &'a [f64],
@@ -563,7 +562,7 @@ mod tests {
         let alone: Vec<f64> = z.iter().step_by(2).copied().collect();
         let s1 = infer_signs(&alone, &fixed, &vec![[0.0; 2]; n]);
         assert!(s1.contains(&Depth::Far), "read alone it crosses: {s1:?}");
-        let s = infer_signs_stacked(&z, 2, None, 1.0, OrderWeights::JERK, &fixed, &[]);
+        let s = infer(&z, 2, None, 1.0, OrderWeights::JERK, &fixed, &[], false).0;
         assert!(s.iter().all(|&d| d == Depth::Near), "{s:?}");
     }
 

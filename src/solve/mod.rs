@@ -56,6 +56,14 @@ impl Depth {
         }
     }
 
+    /// Its name in files and messages (`near`, `far`; as serialized).
+    pub fn name(self) -> &'static str {
+        match self {
+            Depth::Near => "near",
+            Depth::Far => "far",
+        }
+    }
+
     pub fn flipped(self) -> Depth {
         match self {
             Depth::Near => Depth::Far,
