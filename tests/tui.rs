@@ -21,6 +21,12 @@ fn picture() -> PathBuf {
 /// A human session of `frames` frames with the rest pose placed on frame 0 (scaled to a picture
 /// of 508x602), nothing elsewhere.
 fn session(frames: usize, placed: bool) -> Session {
+    posed_session(frames, |f| placed && f == 0, 0.0)
+}
+
+/// A human session of `frames` frames with the rest pose turned `yaw` degrees about the vertical
+/// placed (as [`session`]'s) on the key frames `key(f)`, nothing elsewhere.
+fn posed_session(frames: usize, key: impl Fn(usize) -> bool, yaw: f64) -> Session {
     let sk = load_skeleton("human").unwrap();
     let mut file = SessionFile::new(
         "human",
@@ -29,14 +35,16 @@ fn session(frames: usize, placed: bool) -> Session {
             ..FrameSource::default()
         },
     );
-    if placed {
-        let rest = sk.rest_positions();
-        let fa = file.frames.entry(0).or_default();
+    let rest = sk.rest_positions();
+    let (c, s) = (yaw.to_radians().cos(), yaw.to_radians().sin());
+    for f in (0..frames).filter(|&f| key(f)) {
+        let fa = file.frames.entry(f).or_default();
         fa.key = true;
         for (j, p) in rest.iter().enumerate() {
+            let x = c * p.x + s * p.z;
             fa.joints.insert(
                 sk.name(j).to_string(),
-                JointMark::at(254.0 + p.x * 250.0, 330.0 - p.y * 250.0),
+                JointMark::at(254.0 + x * 250.0, 330.0 - p.y * 250.0),
             );
         }
     }
@@ -133,41 +141,15 @@ fn flip_turns_a_proposed_bit_into_the_users_opposite_one() {
     assert!(a.status.contains("root"), "{}", a.status);
 }
 
-/// A human turned 30 degrees from the camera, still, on every frame of a shot: its limbs leave
-/// the picture plane, and with no bit given every one of them is a guess.
-fn turned_session(frames: usize) -> Session {
-    turned_session_on(frames, |_| true)
-}
-
-/// [`turned_session`] placed on the key frames `key(f)` only (the others in-betweens).
-fn turned_session_on(frames: usize, key: impl Fn(usize) -> bool) -> Session {
-    let sk = load_skeleton("human").unwrap();
-    let mut file = SessionFile::new(
-        "human",
-        FrameSource {
-            frame_count: Some(frames),
-            ..FrameSource::default()
-        },
-    );
-    let rest = sk.rest_positions();
-    let (c, s) = (30f64.to_radians().cos(), 30f64.to_radians().sin());
-    for f in (0..frames).filter(|&f| key(f)) {
-        let fa = file.frames.entry(f).or_default();
-        fa.key = true;
-        for (j, p) in rest.iter().enumerate() {
-            let x = c * p.x + s * p.z;
-            fa.joints.insert(
-                sk.name(j).to_string(),
-                JointMark::at(254.0 + x * 250.0, 330.0 - p.y * 250.0),
-            );
-        }
-    }
-    Session::new(file, sk, frames)
+/// A human turned 30 degrees from the camera, still, on the key frames `key(f)` of a shot: its
+/// limbs leave the picture plane, and with no bit given every one of them is a guess.
+fn turned_session(frames: usize, key: impl Fn(usize) -> bool) -> Session {
+    posed_session(frames, key, 30.0)
 }
 
 #[test]
 fn b_asks_for_the_least_sure_bit_and_y_keeps_it() {
-    let mut a = app_with(turned_session(6), false);
+    let mut a = app_with(turned_session(6, |_| true), false);
     keys(&mut a, &["b"]);
     let (f, j, name) = (a.frame, a.joint, a.joint_name());
     assert!(a.status.contains("nearer or farther"), "{}", a.status);
@@ -185,7 +167,7 @@ fn b_asks_for_the_least_sure_bit_and_y_keeps_it() {
     assert_ne!((a.frame, a.joint), (f, j));
     // With in-betweens, only a frame where the joint is placed is asked about (a bit is given on
     // a mark).
-    let mut keyed = app_with(turned_session_on(9, |f| f.is_multiple_of(4)), false);
+    let mut keyed = app_with(turned_session(9, |f| f.is_multiple_of(4)), false);
     for _ in 0..3 {
         keys(&mut keyed, &["b"]);
         assert!(
