@@ -170,10 +170,14 @@ pub fn hinges(skel: &Skeleton) -> Vec<Hinge> {
 }
 
 /// Knees and elbows of a human-like rest pose (a motion capture skeleton declares none): a leg
-/// is two long bones in line (thigh, shin) then a foot across them, whose direction is forward;
-/// knees fold backward. An arm is two long bones in line, across the forward direction (a T-pose,
-/// an A-pose or hanging), with nothing branching below (a spine has a chest); elbows fold
-/// forward. Nothing when no leg is found or the legs disagree.
+/// is two long bones in line (thigh, shin) from near the root to the figure's end along the
+/// shin, with a foot across the shin or nothing long below; knees fold backward. The body's
+/// forward direction is that of the feet; a skeleton without feet (its toes only an End Site,
+/// which is not a joint) takes it across the legs' spread, toward the side their names or the
+/// rest pose's knee bend say ([`footless_forward`]). An arm is two long bones in line, across
+/// the forward direction (a T-pose, an A-pose or hanging), with nothing branching below (a spine
+/// has a chest); elbows fold forward. Nothing when no pair of legs is found or their forward is
+/// not known.
 pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
     let span = skel.rest_span();
     if span.is_nan() || span <= 0.0 {
@@ -182,10 +186,11 @@ pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
     let long = |j: usize| skel.bone_length(j) >= 0.08 * span;
     let in_line = |a: DVec3, b: DVec3| a.normalize().dot(b.normalize()) > 0.8;
     let rest = skel.rest_positions();
-    // (knee, shin direction, forward, how far below the root the ankle is along the shin)
-    let mut found: Vec<(usize, DVec3, DVec3, f64)> = Vec::new();
+    let mut found: Vec<Leg> = Vec::new();
     for k in 1..skel.len() {
-        if !long(k) {
+        // A thigh starts near the root (an ear, a neck or an arm does not).
+        let start = skel.joints[k].parent.map_or(rest[0], |p| rest[p]);
+        if !long(k) || (start - rest[0]).length() > 0.2 * span {
             continue;
         }
         for c in skel.children(k).filter(|&c| long(c)) {
@@ -194,42 +199,91 @@ pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
                 continue;
             }
             let ln = l.normalize();
-            for t in skel.children(c) {
-                // A foot, not a thumb: a fair part of the shin's length, across it.
+            // A leg reaches (nearly) the end of the figure along its shin (a spine's segment
+            // does not reach the head).
+            let reach = rest
+                .iter()
+                .map(|q| q.dot(ln))
+                .fold(f64::NEG_INFINITY, f64::max);
+            if rest[c].dot(ln) < reach - 0.15 * span {
+                continue;
+            }
+            // A foot, not a thumb: a fair part of the shin's length, across it.
+            let foot = skel.children(c).find_map(|t| {
                 let ft = skel.joints[t].offset;
                 let across = ft - ft.dot(ln) * ln;
-                if skel.bone_length(t) >= 0.25 * l.length()
+                (skel.bone_length(t) >= 0.25 * l.length()
                     && ft.normalize().dot(ln).abs() < 0.7
                     && across.length() > 0.0
-                {
-                    found.push((k, ln, across.normalize(), (rest[c] - rest[0]).dot(ln)));
-                }
+                    && !skel.children(t).any(long))
+                .then(|| across.normalize())
+            });
+            // Below the knee, the shin and its foot end the chain (a collar bone's "foot", the
+            // upper arm, goes on to the forearm).
+            if foot.is_none() && skel.children(c).any(long) {
+                continue;
             }
+            let below = (rest[c] - rest[0]).dot(ln);
+            found.push(Leg {
+                knee: k,
+                shin: ln,
+                foot,
+                below,
+            });
         }
     }
-    // The legs: the most candidates with shins and feet alike (both legs; arms point apart),
-    // then the lowest.
-    let alike = |a: &(usize, DVec3, DVec3, f64), b: &(usize, DVec3, DVec3, f64)| {
-        a.1.dot(b.1) > 0.6 && a.2.dot(b.2) > 0.7
+    // The legs: the most knees with shins (and feet) alike (both legs; arms point apart; a
+    // chest's collar bones leave one joint), then the lowest.
+    let alike = |a: &Leg, b: &Leg| {
+        a.shin.dot(b.shin) > 0.6 && a.foot.zip(b.foot).is_none_or(|(x, y)| x.dot(y) > 0.7)
+    };
+    let score = |x: &Leg| {
+        let mut knees: Vec<usize> = found
+            .iter()
+            .filter(|y| alike(x, y))
+            .map(|y| y.knee)
+            .collect();
+        knees.sort_unstable();
+        knees.dedup();
+        let feet = found
+            .iter()
+            .filter(|y| alike(x, y) && y.foot.is_some())
+            .count();
+        let below: f64 = found.iter().filter(|y| alike(x, y)).map(|y| y.below).sum();
+        (knees.len(), feet, below)
     };
     let Some(best) = found.iter().max_by(|a, b| {
-        let score = |x: &(usize, DVec3, DVec3, f64)| {
-            let m = found.iter().filter(|y| alike(x, y));
-            (m.clone().count(), m.map(|y| y.3).sum::<f64>())
-        };
         let (sa, sb) = (score(a), score(b));
-        sa.0.cmp(&sb.0).then(sa.1.total_cmp(&sb.1))
+        sa.0.cmp(&sb.0)
+            .then(sa.1.cmp(&sb.1))
+            .then(sa.2.total_cmp(&sb.2))
     }) else {
         return (Vec::new(), None);
     };
-    let legs: Vec<&(usize, DVec3, DVec3, f64)> = found.iter().filter(|y| alike(best, y)).collect();
-    let forward = legs.iter().map(|l| l.2).sum::<DVec3>();
-    if forward.length() == 0.0 {
+    // Arms hanging down beside the legs may be alike too: the legs reach lowest.
+    let lowest = found
+        .iter()
+        .filter(|y| alike(best, y))
+        .map(|y| y.below)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let legs: Vec<&Leg> = found
+        .iter()
+        .filter(|y| alike(best, y) && y.below >= 0.5 * lowest)
+        .collect();
+    let mut knees: Vec<usize> = legs.iter().map(|l| l.knee).collect();
+    knees.dedup();
+    let feet = legs.iter().filter_map(|l| l.foot).sum::<DVec3>();
+    let forward = if feet.length() > 0.0 {
+        Some(feet)
+    } else {
+        footless_forward(skel, &knees)
+    };
+    let Some(forward) = forward.filter(|f| f.length() > 0.0 && f.is_finite()) else {
         return (Vec::new(), None);
-    }
+    };
     let forward = forward.normalize();
     let mut out: Vec<(usize, DVec3)> = Vec::new();
-    for &&(k, _, _, _) in &legs {
+    for &k in &knees {
         if !out.iter().any(|o| o.0 == k) {
             out.push((k, -forward));
         }
@@ -268,6 +322,96 @@ pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
         }
     }
     (out, Some(forward))
+}
+
+/// A leg found by [`found_hinges`]: the knee, the shin's rest direction (unit), the foot's
+/// direction across the shin (unit) when there is a foot, and how far below the root the
+/// ankle is along the shin.
+struct Leg {
+    knee: usize,
+    shin: DVec3,
+    foot: Option<DVec3>,
+    below: f64,
+}
+
+/// Which side a joint's name puts it on: `Some(true)` for left (`LeftUpLeg`, `left_knee`,
+/// `LKnee`, `L_Hip`), `Some(false)` for right, `None` when the name does not say.
+pub fn named_left(name: &str) -> Option<bool> {
+    let lower = name.to_lowercase();
+    match (lower.contains("left"), lower.contains("right")) {
+        (true, false) => return Some(true),
+        (false, true) => return Some(false),
+        (true, true) => return None,
+        (false, false) => {}
+    }
+    let letter = |c: char| -> Option<bool> {
+        match c {
+            'L' | 'l' => Some(true),
+            'R' | 'r' => Some(false),
+            _ => None,
+        }
+    };
+    let chars: Vec<char> = name.chars().collect();
+    // A side letter standing alone at the start (`LKnee`, `L_Hip`, `l.knee`) or the end
+    // (`Knee_L`, `knee.r`).
+    let starts = chars.len() >= 2
+        && (chars[1].is_uppercase() || !chars[1].is_alphanumeric())
+        && chars[0].is_alphabetic();
+    let ends = chars.len() >= 2 && !chars[chars.len() - 2].is_alphanumeric();
+    match (
+        starts.then(|| letter(chars[0])).flatten(),
+        ends.then(|| letter(chars[chars.len() - 1])).flatten(),
+    ) {
+        (Some(a), None) | (None, Some(a)) => Some(a),
+        (Some(a), Some(b)) if a == b => Some(a),
+        _ => None,
+    }
+}
+
+/// The body's forward for legs without feet: across the two legs' spread (their knees) and up
+/// (against the thighs), toward the side the names say (forward is left across up in
+/// right-handed coordinates, as BVH, glTF and the plugins use: a figure facing +z with y up has
+/// its left at +x), else toward the side both knees bend to in the rest pose (a knee folds
+/// backward, so a bent one's ankle lies behind the thigh's line).
+fn footless_forward(skel: &Skeleton, knees: &[usize]) -> Option<DVec3> {
+    let (&a, &b) = (knees.first()?, knees.last()?);
+    let rest = skel.rest_positions();
+    let up = -(skel.joints[a].offset.normalize() + skel.joints[b].offset.normalize());
+    let axis = (rest[a] - rest[b]).cross(up).normalize_or_zero();
+    let side = |k: usize| {
+        let mut j = Some(k);
+        while let Some(i) = j {
+            if let Some(s) = named_left(skel.name(i)) {
+                return Some(s);
+            }
+            j = skel.joints[i].parent;
+        }
+        None
+    };
+    let named = match (side(a), side(b)) {
+        (Some(true), Some(false)) => Some(1.0),
+        (Some(false), Some(true)) => Some(-1.0),
+        _ => None,
+    };
+    let bent = || {
+        let mut sum = 0.0;
+        for &k in knees {
+            let u = skel.joints[k].offset.normalize();
+            for c in skel.children(k) {
+                let l = skel.joints[c].offset;
+                let across = l - l.dot(u) * u;
+                // Bent by more than about 2 degrees, every knee the same way.
+                let s = -across.dot(axis) / l.length();
+                if s.abs() < 0.035 || (sum != 0.0 && s * sum < 0.0) {
+                    return None;
+                }
+                sum += s;
+            }
+        }
+        (sum != 0.0).then(|| sum.signum())
+    };
+    let sign = named.or_else(bent)?;
+    (axis != DVec3::ZERO && a != b).then(|| sign * axis)
 }
 
 /// The rotation from the rest pose of a joint's [`rigid_pair`] of bones to their 3D vectors
@@ -781,5 +925,120 @@ mod tests {
         assert!(crossing_cost(&arm, across, 0.0) > 0.0);
         assert_eq!(crossing_cost(&arm, across, 0.7), 0.0);
         assert!(crossing_cost(&arm, across, 0.3) < crossing_cost(&arm, across, 0.0));
+    }
+
+    /// A skeleton from (name, parent, offset) rows, as a BVH hierarchy gives it.
+    fn tree(rows: &[(&str, Option<&str>, [f64; 3])]) -> Skeleton {
+        let rows: Vec<(String, Option<String>, DVec3)> = rows
+            .iter()
+            .map(|(n, p, o)| (n.to_string(), p.map(str::to_string), DVec3::from_array(*o)))
+            .collect();
+        Skeleton::from_tree("test", &rows).unwrap()
+    }
+
+    /// A motion capture body whose toes are End Sites (not joints) and whose neck and collar
+    /// joints all sit at the top of the chest, as in some BVH exports; `bend` tilts the shins
+    /// back in the rest pose, `names` says whether the legs are named Left/Right.
+    fn footless(bend: f64, names: bool) -> Skeleton {
+        let (lh, lk, la) = if names {
+            ("LeftHip", "LeftKnee", "LeftAnkle")
+        } else {
+            ("HipA", "KneeA", "AnkleA")
+        };
+        let (rh, rk, ra) = if names {
+            ("RightHip", "RightKnee", "RightAnkle")
+        } else {
+            ("HipB", "KneeB", "AnkleB")
+        };
+        tree(&[
+            ("Hips", None, [0.0, 0.0, 0.0]),
+            ("Chest", Some("Hips"), [0.0, 10.0, 0.0]),
+            ("Chest2", Some("Chest"), [0.0, 16.0, -2.5]),
+            ("LeftCollar", Some("Chest2"), [0.0, 17.0, 0.3]),
+            ("LeftShoulder", Some("LeftCollar"), [16.0, -3.0, 2.0]),
+            ("LeftElbow", Some("LeftShoulder"), [2.6, -25.0, 1.7]),
+            ("LeftWrist", Some("LeftElbow"), [2.4, -22.5, 1.0]),
+            ("RightCollar", Some("Chest2"), [0.0, 17.0, 0.3]),
+            ("RightShoulder", Some("RightCollar"), [-16.0, -3.0, 2.0]),
+            ("RightElbow", Some("RightShoulder"), [-2.6, -25.0, 1.7]),
+            ("RightWrist", Some("RightElbow"), [-2.4, -22.5, 1.0]),
+            ("Neck", Some("Chest2"), [0.0, 17.0, 0.3]),
+            ("Head", Some("Neck"), [0.1, 11.4, 4.7]),
+            (lh, Some("Hips"), [9.3, 0.0, 3.5]),
+            (lk, Some(lh), [-0.5, -48.8, 0.3]),
+            (la, Some(lk), [0.2, -38.5, -38.5 * bend]),
+            (rh, Some("Hips"), [-10.0, 0.0, 3.1]),
+            (rk, Some(rh), [0.3, -48.5, 0.1]),
+            (ra, Some(rk), [-1.1, -38.4, -38.4 * bend]),
+        ])
+    }
+
+    #[test]
+    fn legs_without_feet_are_found_and_face_the_way_their_names_say() {
+        for bend in [0.0, 0.11] {
+            let skel = footless(bend, true);
+            let (found, front) = found_hinges(&skel);
+            let front = front.expect("a forward direction");
+            assert!(front.z > 0.99, "{front:?}");
+            let side = |n: &str| found.iter().find(|h| skel.name(h.0) == n).map(|h| h.1);
+            for knee in ["LeftKnee", "RightKnee"] {
+                assert!(side(knee).is_some_and(|s| s.z < -0.99), "{knee}: {found:?}");
+            }
+            for elbow in ["LeftElbow", "RightElbow"] {
+                assert!(
+                    side(elbow).is_some_and(|s| s.z > 0.99),
+                    "{elbow}: {found:?}"
+                );
+            }
+            // The chest's collar bones (their "feet" the arms) are not legs.
+            assert_eq!(found.len(), 4, "{found:?}");
+        }
+    }
+
+    #[test]
+    fn legs_without_names_face_away_from_the_rest_pose_knee_bend() {
+        let (found, front) = found_hinges(&footless(0.11, false));
+        assert!(front.is_some_and(|f| f.z > 0.99), "{front:?}");
+        assert_eq!(found.len(), 4, "{found:?}");
+        // Straight legs with no names and no feet say nothing: no priors rather than wrong ones.
+        let (found, front) = found_hinges(&footless(0.0, false));
+        assert!(front.is_none() && found.is_empty(), "{front:?} {found:?}");
+    }
+
+    #[test]
+    fn the_sides_of_joint_names() {
+        for n in [
+            "LeftUpLeg",
+            "left_knee",
+            "LKnee",
+            "L_Hip",
+            "l.knee",
+            "Knee_L",
+            "mixamorig:LeftLeg",
+        ] {
+            assert_eq!(named_left(n), Some(true), "{n}");
+        }
+        for n in ["RightUpLeg", "RKnee", "knee.r", "R_Hip"] {
+            assert_eq!(named_left(n), Some(false), "{n}");
+        }
+        for n in ["Hips", "Leg", "lowerback", "Root", "Neck"] {
+            assert_eq!(named_left(n), None, "{n}");
+        }
+    }
+
+    #[test]
+    fn ears_spines_and_tails_are_not_legs() {
+        // Pikachu has no knees: its ears are two bones in line, but far from the root.
+        let (found, front) = found_hinges(&load_skeleton("pikachu").unwrap());
+        assert!(found.is_empty() && front.is_none(), "{found:?} {front:?}");
+        // Six arms on a long spine (each segment "in line" with a shoulder "across" it) and
+        // footless legs: the legs, named, give forward.
+        let six = load_skeleton(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/skeleton_plugins/six_arms.yaml"
+        ))
+        .unwrap();
+        let (_, front) = found_hinges(&six);
+        assert!(front.is_some_and(|f| f.z > 0.99), "{front:?}");
     }
 }
