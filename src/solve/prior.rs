@@ -1041,4 +1041,48 @@ mod tests {
         let (_, front) = found_hinges(&six);
         assert!(front.is_some_and(|f| f.z > 0.99), "{front:?}");
     }
+
+    /// The real motion capture skeletons of the benchmark with their toe joints cut off (as in
+    /// files whose toes are End Sites) keep the same knees, elbows and forward direction.
+    #[test]
+    fn real_skeletons_without_their_toes_keep_their_hinges() {
+        for name in ["dab", "jumping_jacks", "zombie"] {
+            let path = format!("{}/tests/data/{name}.bvh", env!("CARGO_MANIFEST_DIR"));
+            let src = std::fs::read_to_string(path).unwrap();
+            let skel = crate::skeleton::bvh::parse(&src, name).unwrap().skeleton;
+            let toes: Vec<usize> = (0..skel.len())
+                .filter(|&j| {
+                    (0..skel.len()).any(|t| {
+                        skel.name(t).contains("Toe") && (t == j || skel.is_descendant(j, t))
+                    })
+                })
+                .collect();
+            assert!(toes.len() >= 2, "{name}");
+            let rows: Vec<(String, Option<String>, DVec3)> = (0..skel.len())
+                .filter(|j| !toes.contains(j))
+                .map(|j| {
+                    let jt = &skel.joints[j];
+                    (
+                        jt.name.clone(),
+                        jt.parent.map(|p| skel.name(p).to_string()),
+                        jt.offset,
+                    )
+                })
+                .collect();
+            let cut = Skeleton::from_tree(name, &rows).unwrap();
+            let (with, front) = found_hinges(&skel);
+            let (without, cut_front) = found_hinges(&cut);
+            let (front, cut_front) = (front.unwrap(), cut_front.expect(name));
+            assert!(
+                front.dot(cut_front) > 0.95,
+                "{name}: {front:?} {cut_front:?}"
+            );
+            let named = |s: &Skeleton, h: &[(usize, DVec3)]| {
+                let mut v: Vec<String> = h.iter().map(|x| s.name(x.0).to_string()).collect();
+                v.sort();
+                v
+            };
+            assert_eq!(named(&skel, &with), named(&cut, &without), "{name}");
+        }
+    }
 }
