@@ -293,3 +293,48 @@ fn ask_lists_the_proposed_bits_most_worth_checking() {
         std::fs::read_to_string(&without).unwrap()
     );
 }
+
+/// The accuracy benchmark can take joints off its motions (`--cut Toe`: feet whose toes are BVH
+/// End Sites, as some files have): the knees still fold the right way, so with exact clicks and
+/// the first frame's bits the answer stays close to the one with toes (15.1 mm against 14.8;
+/// before the legs were found without feet, dab had no forward without its toes: 25.6 mm);
+/// cutting the root is a clear message.
+#[test]
+fn the_accuracy_benchmark_cuts_joints_off() {
+    let run = |extra: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_celcap"))
+            .args([
+                "bench-accuracy",
+                "--noise",
+                "0",
+                "--bits",
+                "first",
+                "--scale",
+                "given",
+            ])
+            .args(extra)
+            .arg("tests/data/dab.bvh")
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap()
+    };
+    let mean = |out: &std::process::Output| -> f64 {
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        let row = text.lines().last().unwrap().to_string();
+        row.split_whitespace().nth(3).unwrap().parse().unwrap()
+    };
+    let (with, without) = (mean(&run(&[])), mean(&run(&["--cut", "Toe"])));
+    assert!(
+        without < 1.2 * with + 1.0,
+        "with toes {with} mm, without {without} mm"
+    );
+    let root = run(&["--cut", "Hips"]);
+    assert!(!root.status.success());
+    let err = String::from_utf8_lossy(&root.stderr);
+    assert!(err.contains("dab.bvh") && err.contains("root"), "{err}");
+}

@@ -66,6 +66,10 @@ pub struct BenchAccuracyArgs {
     /// axis by the yaws) instead of standing them upright.
     #[arg(long)]
     pub keep_axes: bool,
+    /// Leave out the joints whose names contain this (and every joint below them), as in a
+    /// file where they are End Sites: `--cut Toe` takes the toes off the feet
+    #[arg(long)]
+    pub cut: Option<String>,
 }
 
 /// A motion resampled to `fps`: channel values interpolated linearly (angles the short way).
@@ -104,6 +108,44 @@ pub fn resample(data: &BvhData, fps: f64) -> Vec<Vec<DVec3>> {
 }
 
 /// Errors of one run.
+/// The motion without the joints whose names contain `part` and the joints below them
+/// (`--cut`): the skeleton rebuilt from the rest, the world positions kept for the rest (the
+/// channels are left as they were: the motion is already resampled).
+fn cut_joints(
+    mut data: BvhData,
+    worlds: Vec<Vec<DVec3>>,
+    part: &str,
+) -> std::result::Result<(BvhData, Vec<Vec<DVec3>>), InputError> {
+    let skel = &data.skeleton;
+    let gone =
+        |j: usize| (0..skel.len()).any(|t| skel.name(t).contains(part) && skel.is_descendant(j, t));
+    if gone(0) {
+        return Err(InputError::new(format!(
+            "--cut {part}: that would cut the root"
+        )));
+    }
+    let rows: Vec<(String, Option<String>, DVec3)> = (0..skel.len())
+        .filter(|&j| !gone(j))
+        .map(|j| {
+            let jt = &skel.joints[j];
+            let parent = jt.parent.map(|p| skel.name(p).to_string());
+            (jt.name.clone(), parent, jt.offset)
+        })
+        .collect();
+    let cut = crate::skeleton::Skeleton::from_tree(&skel.id, &rows)?;
+    let old: Vec<usize> = cut
+        .joints
+        .iter()
+        .map(|j| skel.index_of(&j.name).unwrap_or(0))
+        .collect();
+    let worlds = worlds
+        .iter()
+        .map(|w| old.iter().map(|&o| w[o]).collect())
+        .collect();
+    data.skeleton = cut;
+    Ok((data, worlds))
+}
+
 #[derive(Debug, Default, Clone)]
 pub struct RunErrors {
     /// Root-relative joint errors, mm on a 1.7 m figure.
@@ -278,6 +320,10 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
         if !a.keep_axes {
             stand_upright(&mut worlds);
         }
+        let (data, worlds) = match &a.cut {
+            Some(part) => cut_joints(data, worlds, part).map_err(|e| e.in_file(path))?,
+            None => (data, worlds),
+        };
         motions.push((stem.to_string(), data, worlds));
     }
     let parse_bits = |s: &str| -> Result<BitsGiven> {
