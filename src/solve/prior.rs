@@ -288,6 +288,12 @@ pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
             out.push((k, -forward));
         }
     }
+    // The body's up: against the thighs.
+    let up = -knees
+        .iter()
+        .map(|&k| skel.joints[k].offset.normalize())
+        .sum::<DVec3>()
+        .normalize_or_zero();
     // Below an arm's elbow nothing branches into long bones (a torso does).
     let branches = |j: usize| skel.children(j).filter(|&c| long(c)).count() >= 2;
     let leaf_chain = |w: usize| !(0..skel.len()).any(|k| skel.is_descendant(k, w) && branches(k));
@@ -298,7 +304,8 @@ pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
             continue;
         }
         let u = skel.joints[e].offset;
-        if u.normalize().dot(forward).abs() >= 0.4 {
+        // Across forward, and not up the body (a neck and head are not an arm).
+        if u.normalize().dot(forward).abs() >= 0.4 || u.normalize().dot(up) > 0.7 {
             continue;
         }
         let lower = skel
@@ -1084,5 +1091,16 @@ mod tests {
             };
             assert_eq!(named(&skel, &with), named(&cut, &without), "{name}");
         }
+    }
+
+    /// Found in the human plugin's rest pose (as if it declared none): its knees and elbows,
+    /// not its neck (two long bones in line across forward too, but up the body).
+    #[test]
+    fn a_neck_and_head_are_not_an_arm() {
+        let skel = load_skeleton("human").unwrap();
+        let (found, _) = found_hinges(&skel);
+        let mut names: Vec<&str> = found.iter().map(|h| skel.name(h.0)).collect();
+        names.sort_unstable();
+        assert_eq!(names, ["LeftElbow", "LeftKnee", "RightElbow", "RightKnee"]);
     }
 }
