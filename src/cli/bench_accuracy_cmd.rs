@@ -109,35 +109,17 @@ pub fn resample(data: &BvhData, fps: f64) -> Vec<Vec<DVec3>> {
 
 /// Errors of one run.
 /// The motion without the joints whose names contain `part` and the joints below them
-/// (`--cut`): the skeleton rebuilt from the rest, the world positions kept for the rest (the
-/// channels are left as they were: the motion is already resampled).
+/// (`--cut`, [`crate::skeleton::Skeleton::without`]), the world positions kept for the rest
+/// (the channels are left as they were: the motion is already resampled).
 fn cut_joints(
     mut data: BvhData,
     worlds: Vec<Vec<DVec3>>,
     part: &str,
 ) -> std::result::Result<(BvhData, Vec<Vec<DVec3>>), InputError> {
     let skel = &data.skeleton;
-    let gone =
-        |j: usize| (0..skel.len()).any(|t| skel.name(t).contains(part) && skel.is_descendant(j, t));
-    if gone(0) {
-        return Err(InputError::new(format!(
-            "--cut {part}: that would cut the root"
-        )));
-    }
-    let rows: Vec<(String, Option<String>, DVec3)> = (0..skel.len())
-        .filter(|&j| !gone(j))
-        .map(|j| {
-            let jt = &skel.joints[j];
-            let parent = jt.parent.map(|p| skel.name(p).to_string());
-            (jt.name.clone(), parent, jt.offset)
-        })
-        .collect();
-    let cut = crate::skeleton::Skeleton::from_tree(&skel.id, &rows)?;
-    let old: Vec<usize> = cut
-        .joints
-        .iter()
-        .map(|j| skel.index_of(&j.name).unwrap_or(0))
-        .collect();
+    let (cut, old) = skel
+        .without(|j| skel.name(j).contains(part))
+        .map_err(|e| InputError::new(format!("--cut {part}: {}", e.message)))?;
     let worlds = worlds
         .iter()
         .map(|w| old.iter().map(|&o| w[o]).collect())

@@ -193,6 +193,36 @@ impl Skeleton {
         span
     }
 
+    /// The skeleton without the joints `cut` names and every joint below them (as a file
+    /// where they are End Sites), and for each joint left, its index here. Only the joints and
+    /// their rest offsets are kept (no segments, triples, contacts or pairs); an error when
+    /// the root would go.
+    pub fn without(
+        &self,
+        cut: impl Fn(usize) -> bool,
+    ) -> Result<(Skeleton, Vec<usize>), InputError> {
+        let n = self.joints.len();
+        let gone = |j: usize| (0..n).any(|t| cut(t) && self.is_descendant(j, t));
+        if n == 0 || gone(0) {
+            return Err(InputError::new("cutting those joints would cut the root"));
+        }
+        let rows: Vec<(String, Option<String>, DVec3)> = (0..n)
+            .filter(|&j| !gone(j))
+            .map(|j| {
+                let jt = &self.joints[j];
+                let parent = jt.parent.map(|p| self.joints[p].name.clone());
+                (jt.name.clone(), parent, jt.offset)
+            })
+            .collect();
+        let out = Skeleton::from_tree(&self.id, &rows)?;
+        let old = out
+            .joints
+            .iter()
+            .map(|j| self.index_of(&j.name).unwrap_or(0))
+            .collect();
+        Ok((out, old))
+    }
+
     /// Whether `joint` is `ancestor` or below it.
     pub fn is_descendant(&self, joint: usize, ancestor: usize) -> bool {
         let mut j = Some(joint);

@@ -176,8 +176,7 @@ pub fn hinges(skel: &Skeleton) -> Vec<Hinge> {
 /// which is not a joint) takes it across the legs' spread, toward the side their names or the
 /// rest pose's knee bend say ([`footless_forward`]). An arm is two long bones in line, across
 /// the forward direction (a T-pose, an A-pose or hanging), with nothing branching below (a spine
-/// has a chest); elbows fold forward. Nothing when no pair of legs is found or their forward is
-/// not known.
+/// has a chest); elbows fold forward. Nothing when no leg is found or the forward is not known.
 pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
     let span = skel.rest_span();
     if span.is_nan() || span <= 0.0 {
@@ -404,7 +403,7 @@ fn footless_forward(skel: &Skeleton, knees: &[usize]) -> Option<DVec3> {
         let mut sum = 0.0;
         for &k in knees {
             let u = skel.joints[k].offset.normalize();
-            for c in skel.children(k) {
+            for c in skel.children(k).filter(|&c| skel.bone_length(c) > 0.0) {
                 let l = skel.joints[c].offset;
                 let across = l - l.dot(u) * u;
                 // Bent by more than about 2 degrees, every knee the same way.
@@ -1057,26 +1056,9 @@ mod tests {
             let path = format!("{}/tests/data/{name}.bvh", env!("CARGO_MANIFEST_DIR"));
             let src = std::fs::read_to_string(path).unwrap();
             let skel = crate::skeleton::bvh::parse(&src, name).unwrap().skeleton;
-            let toes: Vec<usize> = (0..skel.len())
-                .filter(|&j| {
-                    (0..skel.len()).any(|t| {
-                        skel.name(t).contains("Toe") && (t == j || skel.is_descendant(j, t))
-                    })
-                })
-                .collect();
-            assert!(toes.len() >= 2, "{name}");
-            let rows: Vec<(String, Option<String>, DVec3)> = (0..skel.len())
-                .filter(|j| !toes.contains(j))
-                .map(|j| {
-                    let jt = &skel.joints[j];
-                    (
-                        jt.name.clone(),
-                        jt.parent.map(|p| skel.name(p).to_string()),
-                        jt.offset,
-                    )
-                })
-                .collect();
-            let cut = Skeleton::from_tree(name, &rows).unwrap();
+            let toes = |j: usize| skel.name(j).contains("Toe");
+            assert!((0..skel.len()).filter(|&j| toes(j)).count() >= 2, "{name}");
+            let (cut, _) = skel.without(toes).unwrap();
             let (with, front) = found_hinges(&skel);
             let (without, cut_front) = found_hinges(&cut);
             let (front, cut_front) = (front.unwrap(), cut_front.expect(name));
