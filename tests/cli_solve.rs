@@ -338,3 +338,46 @@ fn the_accuracy_benchmark_cuts_joints_off() {
     let err = String::from_utf8_lossy(&root.stderr);
     assert!(err.contains("dab.bvh") && err.contains("root"), "{err}");
 }
+
+/// A few clicks missing (`bench-accuracy --drop`: each click but the root's left out with a
+/// chance of 3 %) leave the solve about where it was with every click: the gaps are bridged
+/// for the inference, so a bone does not start again with no memory of its side after every
+/// missing click (zombie, 1 px, first-frame bits: 43.2 mm against 42.4; 79.8 mm before the
+/// gaps were bridged). A chance outside 0 to 1 is a clear message.
+#[test]
+fn the_accuracy_benchmark_leaves_clicks_out() {
+    let run = |drop: &str| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_celcap"))
+            .args([
+                "bench-accuracy",
+                "--noise",
+                "1",
+                "--bits",
+                "first",
+                "--scale",
+                "given",
+            ])
+            .args(["--drop", drop, "tests/data/zombie.bvh"])
+            .current_dir(env!("CARGO_MANIFEST_DIR"))
+            .output()
+            .unwrap()
+    };
+    let mean = |out: &std::process::Output| -> f64 {
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let text = String::from_utf8_lossy(&out.stdout).to_string();
+        let row = text.lines().last().unwrap().to_string();
+        row.split_whitespace().nth(3).unwrap().parse().unwrap()
+    };
+    let (all, some) = (mean(&run("0")), mean(&run("0.03")));
+    assert!(
+        some < 1.2 * all + 3.0,
+        "every click {all} mm, 3 % left out {some} mm"
+    );
+    let bad = run("1.5");
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--drop"));
+}

@@ -70,6 +70,11 @@ pub struct BenchAccuracyArgs {
     /// file where they are End Sites: `--cut Toe` takes the toes off the feet
     #[arg(long)]
     pub cut: Option<String>,
+    /// Leave each click but the root's out with this chance (0 to 1), as a detector's misses
+    /// or an animator's skipped joints: the solve gives no position for it, nor for the joints
+    /// below it, in that frame, and the errors are over the joints it gives
+    #[arg(long, default_value_t = 0.0)]
+    pub drop: f64,
 }
 
 /// A motion resampled to `fps`: channel values interpolated linearly (angles the short way).
@@ -170,6 +175,7 @@ pub fn run_one(
     smoothing: Option<f64>,
     seed: u64,
     ask: usize,
+    drop: f64,
 ) -> RunErrors {
     let skel = &data.skeleton;
     let span = skel.rest_span();
@@ -185,6 +191,18 @@ pub fn run_one(
         .map(|w| observe(skel, w, &view, noise, &mut rng))
         .collect();
     let truth_bits: Vec<Vec<Option<Depth>>> = obs.iter().map(|o| o.depth.clone()).collect();
+    if drop > 0.0 {
+        // Its own draws: the clicks' noise is the same with and without.
+        let mut miss = Rng::new(seed ^ 0x5EED_D809);
+        for o in &mut obs {
+            for j in 1..skel.len() {
+                if miss.uniform() < drop {
+                    o.points[j] = None;
+                    o.depth[j] = None;
+                }
+            }
+        }
+    }
     for (f, o) in obs.iter_mut().enumerate() {
         let keep = match bits {
             BitsGiven::All => true,
@@ -284,6 +302,9 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
     if !(a.fps.is_finite() && a.fps > 0.0) {
         return Err(InputError::new("--fps must be positive").into());
     }
+    if !(0.0..=1.0).contains(&a.drop) {
+        return Err(InputError::new("--drop must be a chance from 0 to 1").into());
+    }
     let files: Vec<PathBuf> = if a.bvh.is_empty() {
         ["dab.bvh", "jumping_jacks.bvh", "zombie.bvh"]
             .iter()
@@ -376,6 +397,7 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
                             a.smoothing,
                             a.seed.wrapping_add(vi as u64 * 7919),
                             a.ask,
+                            a.drop,
                         );
                         if a.verbose {
                             let mut e = r.errors_mm.clone();

@@ -57,20 +57,133 @@ const NOISE_DEAD_ZONE_PX: f64 = 0.35;
 /// not give are inferred over time, and the 3D pose is the temporal estimate of
 /// [`super::solve_shot_temporal`] (the per-frame answer when the noise is 0). A user's scale, segment
 /// factors, bits and smoothing strength always win.
+///
+/// A joint left unclicked for a few frames ([`BRIDGE_FRAMES`] at most) between clicks is
+/// bridged for the solve ([`bridge_gaps`]): the near/far inference and the smoothing follow the
+/// bone through the gap, where a broken track would start again with no memory of its side.
+/// The answer still gives no position there for the joint nor the joints below it.
 pub fn solve_observations(
     skeleton: &Skeleton,
     frames: &[FrameObs],
     times: &[f64],
     options: &SolveOptions,
 ) -> Option<Solved> {
+    let Some((bridged, filled)) = bridge_gaps(skeleton, frames) else {
+        return solve_clicks(skeleton, frames, frames, times, options);
+    };
+    let mut solved = solve_clicks(skeleton, &bridged, frames, times, options)?;
+    let solution = &mut solved.solution;
+    for (f, row) in filled.iter().enumerate() {
+        let Some(pose) = solution.poses.get_mut(f) else {
+            continue;
+        };
+        // A joint bridged here, or below one, has no position (as when nothing bridged it).
+        let gone: Vec<bool> = (0..skeleton.len())
+            .map(|j| (0..skeleton.len()).any(|b| row[b] && skeleton.is_descendant(j, b)))
+            .collect();
+        for (j, p) in pose.joints.iter_mut().enumerate() {
+            if gone[j] {
+                *p = None;
+            }
+        }
+        pose.clamped
+            .retain(|c| !gone.get(c.joint).copied().unwrap_or(false));
+        if let Some(doubt) = solution.doubt.get_mut(f) {
+            for (j, d) in doubt.iter_mut().enumerate() {
+                if row[j] {
+                    *d = f64::INFINITY;
+                }
+            }
+        }
+    }
+    Some(solved)
+}
+
+/// Longest gap in a joint's clicks (frames) that [`bridge_gaps`] bridges: a quarter of a second
+/// at 24 frames a second. Longer, the joint is taken as hidden.
+pub const BRIDGE_FRAMES: usize = 6;
+
+/// The clicks with every gap of at most [`BRIDGE_FRAMES`] frames in a joint's clicks, between
+/// two frames where it is clicked, filled in on the straight line between them (the root's
+/// clicks as they are on screen, every other joint's relative to the root), and per frame and
+/// joint whether it was filled. `None` when there is no such gap. A joint whose click is not a
+/// number is not a gap.
+pub fn bridge_gaps(
+    skeleton: &Skeleton,
+    frames: &[FrameObs],
+) -> Option<(Vec<FrameObs>, Vec<Vec<bool>>)> {
+    let (nf, nj) = (frames.len(), skeleton.len());
+    let mut out: Option<(Vec<FrameObs>, Vec<Vec<bool>>)> = None;
+    for j in 0..nj {
+        let clicked = |obs: &[FrameObs], f: usize, k: usize| {
+            obs[f]
+                .points
+                .get(k)
+                .copied()
+                .flatten()
+                .filter(|p| p.is_finite())
+        };
+        let at = |obs: &[FrameObs], f: usize| {
+            let p = clicked(obs, f, j)?;
+            if j == 0 {
+                Some(p)
+            } else {
+                Some(p - clicked(obs, f, 0)?)
+            }
+        };
+        let mut last: Option<(usize, DVec2)> = None;
+        for f in 0..nf {
+            let obs = out.as_ref().map_or(frames, |o| o.0.as_slice());
+            let Some(here) = at(obs, f) else {
+                continue;
+            };
+            if let Some((a, from)) = last.filter(|&(a, _)| f > a + 1 && f - a - 1 <= BRIDGE_FRAMES)
+            {
+                let gap = a + 1..f;
+                let fillable = gap.clone().all(|g| {
+                    matches!(obs[g].points.get(j), Some(None))
+                        && (j == 0 || clicked(obs, g, 0).is_some())
+                });
+                if fillable {
+                    let (filled_frames, filled) =
+                        out.get_or_insert_with(|| (frames.to_vec(), vec![vec![false; nj]; nf]));
+                    for g in gap {
+                        let t = (g - a) as f64 / (f - a) as f64;
+                        let rel = from + (here - from) * t;
+                        let base = if j == 0 {
+                            DVec2::ZERO
+                        } else {
+                            filled_frames[g].points[0].unwrap_or(DVec2::ZERO)
+                        };
+                        filled_frames[g].points[j] = Some(base + rel);
+                        filled[g][j] = true;
+                    }
+                }
+            }
+            last = Some((f, here));
+        }
+    }
+    out
+}
+
+/// [`solve_observations`] on `frames`; `clicked` are the clicks as given, which the click noise,
+/// the first scale estimate and the check for exact clicks read (a bridged stretch is smoother
+/// than clicks, and not rigid).
+fn solve_clicks(
+    skeleton: &Skeleton,
+    frames: &[FrameObs],
+    clicked: &[FrameObs],
+    times: &[f64],
+    options: &SolveOptions,
+) -> Option<Solved> {
     let user_smoothing = options.smoothing.filter(|s| s.is_finite() && *s >= 0.0);
     let scales_and_fit = || {
-        let estimate = estimate_scales(skeleton, frames);
+        let estimate = estimate_scales(skeleton, clicked);
         let exact = estimate.scales(options.pixels_per_unit, &options.segment_scales);
         let fit = exact
             .as_ref()
             .filter(|_| user_smoothing.is_none())
-            .map(|s| misfit(skeleton, frames, s));
+            .map(|s| misfit(skeleton, clicked, s));
         (estimate, exact, fit)
     };
     // The noise estimate needs no scale: on a long shot it is worked out beside them (in vain
@@ -82,7 +195,7 @@ pub fn solve_observations(
             if t == 0 {
                 let _ = first.set(scales_and_fit());
             } else {
-                let _ = noise.set(shot_noise(skeleton, frames));
+                let _ = noise.set(shot_noise(skeleton, clicked));
             }
         });
         let first = first.into_inner().unwrap_or_else(scales_and_fit);
@@ -94,7 +207,7 @@ pub fn solve_observations(
     let smoothing = match user_smoothing {
         Some(s) => s,
         None => {
-            let (tri, excess) = fit.unwrap_or_else(|| misfit(skeleton, frames, &exact_scales));
+            let (tri, excess) = fit.unwrap_or_else(|| misfit(skeleton, clicked, &exact_scales));
             let user = options.pixels_per_unit.is_some();
             let exact = match tri {
                 Some(t) => t < EXACT_MISFIT && (!user || excess < 1e-6),
@@ -103,7 +216,7 @@ pub fn solve_observations(
             if exact {
                 0.0
             } else {
-                let s = noise.unwrap_or_else(|| shot_noise(skeleton, frames));
+                let s = noise.unwrap_or_else(|| shot_noise(skeleton, clicked));
                 if tri.is_none() && !user && s < NOISE_DEAD_ZONE_PX {
                     0.0
                 } else {
@@ -278,4 +391,82 @@ fn finished_track(cell: &OnceLock<(Vec<Option<DVec2>>, f64)>) -> &[Option<DVec2>
         .get()
         .expect("a track is finished before the bounds on it")
         .0
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::skeleton::load_skeleton;
+
+    fn frames_with(
+        n: usize,
+        nj: usize,
+        at: impl Fn(usize, usize) -> Option<DVec2>,
+    ) -> Vec<FrameObs> {
+        (0..n)
+            .map(|f| FrameObs {
+                points: (0..nj).map(|j| at(f, j)).collect(),
+                depth: vec![None; nj],
+            })
+            .collect()
+    }
+
+    #[test]
+    fn short_gaps_are_bridged_on_the_straight_line_relative_to_the_root() {
+        let skel = load_skeleton("human").unwrap();
+        let nj = skel.len();
+        // The root walks right; joint 1 circles it; joint 2 is left out in frames 3..=5 (a
+        // gap of 3), joint 3 in frames 2..=8 (7: too long), joint 4 from frame 7 on (no end),
+        // the root in frame 9, joint 5 is not a number in frame 4.
+        let root = |f: usize| DVec2::new(100.0 + 10.0 * f as f64, 200.0);
+        let rel = |f: usize, j: usize| DVec2::new(j as f64 * 3.0, f as f64 * f as f64);
+        let frames = frames_with(12, nj, |f, j| match (f, j) {
+            (3..=5, 2) | (2..=8, 3) | (7.., 4) | (9, 0) => None,
+            (4, 5) => Some(DVec2::NAN),
+            (_, 0) => Some(root(f)),
+            _ => Some(root(f) + rel(f, j)),
+        });
+        let (out, filled) = bridge_gaps(&skel, &frames).expect("a gap to bridge");
+        // The root's gap: on its own straight line.
+        assert!(filled[9][0]);
+        assert!(out[9].points[0].unwrap().distance(root(9)) < 1e-9);
+        // Joint 2: the relative track's chord between frames 2 and 6, on the root.
+        for f in 3..=5 {
+            assert!(filled[f][2], "{f}");
+            let t = (f - 2) as f64 / 4.0;
+            let want = root(f) + rel(2, 2) + (rel(6, 2) - rel(2, 2)) * t;
+            assert!(out[f].points[2].unwrap().distance(want) < 1e-9, "{f}");
+        }
+        // Too long, unended and not-a-number gaps stay as they were.
+        for f in 0..12 {
+            assert!(!filled[f][3] && !filled[f][4] && !filled[f][5], "{f}");
+            assert_eq!(out[f].points[3], frames[f].points[3]);
+            assert_eq!(out[f].points[4], frames[f].points[4]);
+        }
+        assert!(out[4].points[5].unwrap().is_nan());
+        // Nothing to bridge: nothing copied.
+        let whole = frames_with(12, nj, |f, j| Some(root(f) + rel(f, j)));
+        assert!(bridge_gaps(&skel, &whole).is_none());
+    }
+
+    #[test]
+    fn a_bridged_joint_and_the_joints_below_it_have_no_position_there() {
+        let skel = load_skeleton("human").unwrap();
+        let rest = skel.rest_positions();
+        let elbow = skel.index_of("LeftElbow").unwrap();
+        let frames = frames_with(30, skel.len(), |f, j| {
+            let wave = DVec2::new(0.0, (f as f64 * 0.3).sin() * 0.1);
+            (!(j == elbow && (10..13).contains(&f)))
+                .then(|| DVec2::new(rest[j].x, -rest[j].y) * 100.0 + wave * 100.0 * j as f64)
+        });
+        let times: Vec<f64> = (0..30).map(|f| f as f64 / 24.0).collect();
+        let solved = solve_observations(&skel, &frames, &times, &SolveOptions::default()).unwrap();
+        for (f, pose) in solved.solution.poses.iter().enumerate() {
+            for j in 0..skel.len() {
+                let below = skel.is_descendant(j, elbow);
+                let gone = below && (10..13).contains(&f);
+                assert_eq!(pose.joints[j].is_none(), gone, "frame {f} joint {j}");
+            }
+        }
+    }
 }
