@@ -464,6 +464,7 @@ pub fn solve_shot_with_tracks(
             let drawing = finished(&drawings[j]);
             let solved = |k: usize| finished(&outs[k]).bone.as_slice();
             let upper = upper_of[j];
+            let lower_of_hinge = hinges.iter().any(|h| h.lower == j);
             let priors = BonePriors {
                 // A hinge on this bone, with the upper bone as solved and the body's turn.
                 hinge: hinges.iter().find(|h| h.lower == j).and_then(|h| {
@@ -475,7 +476,13 @@ pub fn solve_shot_with_tracks(
                 }),
                 front: upper.and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
                 outward: upper.and_then(|h| h.outward),
-                rest: body.first_of(&rest_cands[j]),
+                // Not a hinge's lower bone: a forearm or shin hangs from its elbow or knee,
+                // not from the body's turn (a figure bowing with its arms hanging).
+                rest: if lower_of_hinge {
+                    None
+                } else {
+                    body.first_of(&rest_cands[j])
+                },
                 trunk: trunk.as_ref().and_then(|t| Some((t.front, t.lean[j]?))),
                 child: upper.and_then(|h| {
                     Some(ChildInput {
