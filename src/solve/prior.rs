@@ -472,6 +472,11 @@ impl HingeTurn {
         };
         s - s.dot(u) * u
     }
+
+    /// The cosine of the upper bone's swing (unit or zero `u`) from its turned rest direction.
+    pub fn swing_cos(&self, u: DVec3) -> f64 {
+        self.from.dot(u)
+    }
 }
 
 /// The hinge's side in a frame, across the upper bone: a reading `l` of the lower bone folds
@@ -532,12 +537,21 @@ pub const HINGE_WEIGHT: f64 = 1.0;
 pub const HINGE_MARGIN: f64 = 0.15;
 
 /// What a hinge's prior costs the two readings (near: depth `+a`, far: `-a`) of its lower bone
-/// drawn `q`, with the upper bone `upper` and the hinge's side in this frame `side`
-/// ([`hinge_side`]), before the bone's squared length and the prior gain: a fold to the wrong
+/// drawn `q`, with the upper bone `upper`, the hinge's side in this frame `side`
+/// ([`hinge_side`]) and the cosine of the upper bone's swing from its rest direction `swing`
+/// ([`HingeTurn::swing_cos`]; it widens a knee's wedge, [`WEDGE_SWING`]), before the bone's
+/// squared length and the prior gain: a fold to the wrong
 /// side beyond [`HINGE_MARGIN`], and for a knee a fold out of its wedge ([`Hinge::wedge`]: the
 /// fold's part across the side beyond the wedge's tangent times its part along it, and
 /// [`WEDGE_MARGIN`], squared, times [`WEDGE_WEIGHT`]).
-pub fn fold_costs(hinge: &Hinge, q: DVec2, a: f64, upper: DVec3, side: DVec3) -> [f64; 2] {
+pub fn fold_costs(
+    hinge: &Hinge,
+    q: DVec2,
+    a: f64,
+    upper: DVec3,
+    side: DVec3,
+    swing: f64,
+) -> [f64; 2] {
     let n = (q.length_squared() + a * a).sqrt();
     if !(n > 0.0 && n.is_finite()) {
         return [0.0; 2];
@@ -552,6 +566,8 @@ pub fn fold_costs(hinge: &Hinge, q: DVec2, a: f64, upper: DVec3, side: DVec3) ->
     let c = dots(side);
     let mut out = c.map(|c| HINGE_WEIGHT * wrong_side_cost(c, HINGE_MARGIN));
     if let Some(tan) = hinge.wedge {
+        // The twist the side is carried without shows more the further the thigh swings.
+        let tan = tan * (1.0 + WEDGE_SWING * (1.0 - swing).max(0.0));
         let (cu, cs) = (
             dots(upper.normalize_or_zero()),
             dots(side.normalize_or_zero()),
@@ -570,6 +586,14 @@ pub fn fold_costs(hinge: &Hinge, q: DVec2, a: f64, upper: DVec3, side: DVec3) ->
 /// December, ten seeds, first-frame bits, 1 px): none 52.2 mm; 45 degrees, weight 10, margin 0.1
 /// 48.9 (35 degrees 48.5, 56 degrees 49.5; weight 1 49.8, 3 49.4, 30 48.8).
 pub const KNEE_WEDGE: f64 = 1.0;
+/// How much wider a knee's wedge grows as its thigh swings from its rest direction: its tangent
+/// times `1 + WEDGE_SWING (1 - cos swing)`, 56 degrees at a right angle. The side is carried
+/// along the shortest swing, without the hip's twist, and the twist that takes (for one real
+/// hip rotation) grows with the swing: a deep crouch with the thighs spread folds the knees 57
+/// degrees off the carried side (a held-out motion capture file: 48.7 to 45.7 mm, ten seeds at 1
+/// px; the benchmark's three motions 40.05 to 40.23; 1, 2 or 4 in place of 0.5: 45.7 and 40.3,
+/// 40.4, 40.7).
+pub const WEDGE_SWING: f64 = 0.5;
 /// Weight of a knee's fold out of its wedge ([`fold_costs`]), as the hinge prior's.
 pub const WEDGE_WEIGHT: f64 = 10.0;
 /// How far (sine) a knee may fold beyond its wedge for free.
@@ -794,14 +818,22 @@ mod tests {
         let side = hinge_side(&skel, knee, rot, down);
         assert_eq!(knee.wedge, Some(KNEE_WEDGE));
         // Aside (0.5, -1, 0); back and a little aside (0.2, -1, -0.4), the far reading; down.
-        let aside = fold_costs(knee, glam::DVec2::new(0.5, -1.0), 0.0, down, side);
+        let aside = fold_costs(knee, glam::DVec2::new(0.5, -1.0), 0.0, down, side, 1.0);
         assert!(aside[0] > 0.1, "{aside:?}");
-        let back_aside = fold_costs(knee, glam::DVec2::new(0.2, -1.0), 0.4, down, side);
+        let back_aside = fold_costs(knee, glam::DVec2::new(0.2, -1.0), 0.4, down, side, 1.0);
         assert_eq!(back_aside[1], 0.0);
         assert_eq!(
-            fold_costs(knee, glam::DVec2::NEG_Y, 0.0, down, side),
+            fold_costs(knee, glam::DVec2::NEG_Y, 0.0, down, side, 1.0),
             [0.0; 2]
         );
+        // Folded 55 degrees off the side (aside 0.82, back 0.57 of the shin's fold): out of
+        // the wedge of a thigh hanging as at rest, within it for a thigh swung to a right angle.
+        let q = glam::DVec2::new(0.82 * 0.5, -0.866);
+        let (hanging, swung) = (
+            fold_costs(knee, q, 0.57 * 0.5, down, side, 1.0),
+            fold_costs(knee, q, 0.57 * 0.5, down, side, 0.0),
+        );
+        assert!(hanging[1] > 0.0 && swung[1] == 0.0, "{hanging:?} {swung:?}");
         // Elbows have no wedge.
         let elbow = h
             .iter()
@@ -811,15 +843,15 @@ mod tests {
         // Both costs of a shin's two readings at once: drawn down and aside, read toward the
         // viewer (+z, forward: the wrong side) or away (back, within the wedge).
         let q = glam::DVec2::new(0.1, -0.3);
-        let costs = fold_costs(knee, q, 0.2, down, side);
+        let costs = fold_costs(knee, q, 0.2, down, side, 1.0);
         assert!(costs[0] > 0.1 && costs[1] == 0.0, "{costs:?}");
         // Drawn far aside: both readings fold out of the knee's wedge, the wrong side's more.
         let q = glam::DVec2::new(0.3, -0.3);
-        let costs = fold_costs(knee, q, 0.05, down, side);
+        let costs = fold_costs(knee, q, 0.05, down, side, 1.0);
         assert!(costs[1] > 0.0 && costs[0] > costs[1], "{costs:?}");
         // An elbow only pays for the wrong side.
         let e_side = hinge_side(&skel, elbow, rot, down);
-        let costs = fold_costs(elbow, q, 0.05, down, e_side);
+        let costs = fold_costs(elbow, q, 0.05, down, e_side, 1.0);
         assert!(costs[0] == 0.0 || costs[1] == 0.0, "{costs:?}");
     }
 

@@ -29,8 +29,8 @@ use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, 
 use super::infer::{infer, OrderWeights};
 use super::par::{map_chunks, run_graph};
 use super::prior::{
-    crossing_cost, fold_costs, frame_rotation, hinge_side, hinges, pair_misfit, reading_cos,
-    rest_dir, rest_frames, rigid_pair, trunk_bones, trunk_cost, wrong_side_cost, Handedness, Hinge,
+    crossing_cost, fold_costs, frame_rotation, hinges, pair_misfit, reading_cos, rest_dir,
+    rest_frames, rigid_pair, trunk_bones, trunk_cost, wrong_side_cost, Handedness, Hinge,
     HingeTurn, Outward, Trunk,
 };
 use super::shot::{finish, ShotInput, ShotSolution};
@@ -863,8 +863,16 @@ fn solve_bone(
                 let (Some(up), Some(rot)) = (h.upper[f], h.rot[f]) else {
                     continue;
                 };
-                let side = hinge_side(skel, h.hinge, rot, up);
-                let costs = fold_costs(h.hinge, plane[k], depth_abs[k], up, side);
+                let turn = HingeTurn::new(skel, h.hinge, rot);
+                let u = up.normalize_or_zero();
+                let costs = fold_costs(
+                    h.hinge,
+                    plane[k],
+                    depth_abs[k],
+                    up,
+                    turn.side_for(u),
+                    turn.swing_cos(u),
+                );
                 for (p, c) in pr.iter_mut().zip(costs) {
                     *p += priors.gain * r * r * c;
                 }
@@ -910,7 +918,7 @@ fn solve_bone(
                 };
                 for (p, sign) in pr.iter_mut().zip([1.0, -1.0]) {
                     let up = DVec3::new(plane[k].x, plane[k].y, sign * depth_abs[k]) * inv;
-                    let costs = fold_costs(h, pl, al, up, turn.side_for(up));
+                    let costs = fold_costs(h, pl, al, up, turn.side_for(up), turn.swing_cos(up));
                     // The better of the lower bone's readings (the user's, when set).
                     let best = match user {
                         Some(Depth::Near) => costs[0],
