@@ -74,13 +74,17 @@ pub fn solve_observations(
     let mut solved = solve_clicks(skeleton, &bridged, frames, times, options)?;
     let solution = &mut solved.solution;
     for (f, row) in filled.iter().enumerate() {
-        let Some(pose) = solution.poses.get_mut(f) else {
+        let Some(pose) = solution.poses.get_mut(f).filter(|_| row.contains(&true)) else {
             continue;
         };
-        // A joint bridged here, or below one, has no position (as when nothing bridged it).
-        let gone: Vec<bool> = (0..skeleton.len())
-            .map(|j| (0..skeleton.len()).any(|b| row[b] && skeleton.is_descendant(j, b)))
-            .collect();
+        // A joint bridged here, or below one, has no position (as when nothing bridged it);
+        // parents come before their children.
+        let mut gone = row.clone();
+        for j in 1..gone.len() {
+            if let Some(p) = skeleton.joints[j].parent {
+                gone[j] |= gone[p];
+            }
+        }
         for (j, p) in pose.joints.iter_mut().enumerate() {
             if gone[j] {
                 *p = None;
