@@ -342,7 +342,7 @@ fn the_accuracy_benchmark_cuts_joints_off() {
 /// A few clicks missing (`bench-accuracy --drop`: each click but the root's left out with a
 /// chance of 3 %) leave the solve about where it was with every click: the gaps are bridged
 /// for the inference, so a bone does not start again with no memory of its side after every
-/// missing click (zombie, 1 px, first-frame bits: 43.2 mm against 42.4; 79.8 mm before the
+/// missing click (zombie, 1 px, first-frame bits: 43.7 mm against 42.9; 79.8 mm before the
 /// gaps were bridged). A chance outside 0 to 1 is a clear message.
 #[test]
 fn the_accuracy_benchmark_leaves_clicks_out() {
