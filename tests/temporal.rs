@@ -531,3 +531,52 @@ fn a_pelvis_turning_round_through_the_picture_plane_is_followed() {
     }
     assert!(misses.is_empty(), "(yaw, seed, wrong bits): {misses:?}");
 }
+
+/// The solve treats a figure and its mirror image alike: the skeleton's rest pose and every
+/// click mirrored left to right give the answer mirrored, the same near/far bits and the same
+/// scale (noisy clicks, first-frame bits, gaps bridged; a prior that favoured one side of the
+/// figure, or one turning direction, would break it).
+#[test]
+fn a_mirrored_figure_gets_the_mirrored_answer() {
+    let mut s = shot("zombie.bvh", 30.0, 1.0, 5, 120);
+    for o in s.obs.iter_mut().skip(1) {
+        o.depth.iter_mut().for_each(|d| *d = None);
+    }
+    // A few clicks left out (bridged).
+    for f in [20, 21, 57] {
+        s.obs[f].points[7] = None;
+    }
+    let mut mirror = s.skel.clone();
+    for j in &mut mirror.joints {
+        j.offset.x = -j.offset.x;
+    }
+    let flipped: Vec<FrameObs> = s
+        .obs
+        .iter()
+        .map(|o| FrameObs {
+            points: o
+                .points
+                .iter()
+                .map(|p| p.map(|p| DVec2::new(1920.0 - p.x, p.y)))
+                .collect(),
+            depth: o.depth.clone(),
+        })
+        .collect();
+    let opts = SolveOptions::default();
+    let a = solve_observations(&s.skel, &s.obs, &s.times, &opts).unwrap();
+    let b = solve_observations(&mirror, &flipped, &s.times, &opts).unwrap();
+    assert!((a.scales.pixels_per_unit - b.scales.pixels_per_unit).abs() < 1e-9);
+    assert_eq!(a.solution.bits, b.solution.bits);
+    let span = s.skel.rest_span();
+    for (pa, pb) in a.solution.poses.iter().zip(&b.solution.poses) {
+        let (ra, rb) = (pa.joints[0].unwrap(), pb.joints[0].unwrap());
+        for (qa, qb) in pa.joints.iter().zip(&pb.joints) {
+            assert_eq!(qa.is_some(), qb.is_some());
+            if let (Some(qa), Some(qb)) = (qa, qb) {
+                let (da, db) = (*qa - ra, *qb - rb);
+                let want = DVec3::new(-da.x, da.y, da.z);
+                assert!((db - want).length() < 1e-6 * span, "{da:?} {db:?}");
+            }
+        }
+    }
+}
