@@ -112,7 +112,6 @@ pub fn resample(data: &BvhData, fps: f64) -> Vec<Vec<DVec3>> {
     out
 }
 
-/// Errors of one run.
 /// The motion without the joints whose names contain `part` and the joints below them
 /// (`--cut`, [`crate::skeleton::Skeleton::without`]), the world positions kept for the rest
 /// (the channels are left as they were: the motion is already resampled).
@@ -133,6 +132,7 @@ fn cut_joints(
     Ok((data, worlds))
 }
 
+/// Errors of one run.
 #[derive(Debug, Default, Clone)]
 pub struct RunErrors {
     /// Root-relative joint errors, mm on a 1.7 m figure.
