@@ -464,10 +464,10 @@ pub fn solve_shot_with_tracks(
             let drawing = finished(&drawings[j]);
             let solved = |k: usize| finished(&outs[k]).bone.as_slice();
             let upper = upper_of[j];
-            let lower_of_hinge = hinges.iter().any(|h| h.lower == j);
+            let lower_of = hinges.iter().find(|h| h.lower == j);
             let priors = BonePriors {
                 // A hinge on this bone, with the upper bone as solved and the body's turn.
-                hinge: hinges.iter().find(|h| h.lower == j).and_then(|h| {
+                hinge: lower_of.and_then(|h| {
                     Some(HingeInput {
                         hinge: h,
                         upper: solved(h.joint),
@@ -478,7 +478,7 @@ pub fn solve_shot_with_tracks(
                 outward: upper.and_then(|h| h.outward),
                 // Not a hinge's lower bone: a forearm or shin hangs from its elbow or knee,
                 // not from the body's turn (a figure bowing with its arms hanging).
-                rest: if lower_of_hinge {
+                rest: if lower_of.is_some() {
                     None
                 } else {
                     body.first_of(&rest_cands[j])
