@@ -8,6 +8,28 @@ fn celcap() -> Command {
     Command::cargo_bin("celcap").unwrap()
 }
 
+/// `celcap bench-accuracy` with these arguments, run from the crate's root.
+fn bench_accuracy(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_celcap"))
+        .arg("bench-accuracy")
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .unwrap()
+}
+
+/// The mean error (mm) on the last row of a successful `bench-accuracy` run.
+fn bench_mean(out: &std::process::Output) -> f64 {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout).to_string();
+    let row = text.lines().last().unwrap().to_string();
+    row.split_whitespace().nth(3).unwrap().parse().unwrap()
+}
+
 #[test]
 fn solves_the_bundled_example_with_every_frame_and_index() {
     let dir = tempfile::tempdir().unwrap();
@@ -204,35 +226,27 @@ fn a_closed_pipe_is_not_a_panic() {
 #[test]
 fn the_accuracy_benchmark_gives_key_frame_bits() {
     let run = |bits: &str| {
-        std::process::Command::new(env!("CARGO_BIN_EXE_celcap"))
-            .args([
-                "bench-accuracy",
-                "--noise",
-                "1",
-                "--scale",
-                "given",
-                "--yaw",
-                "45",
-            ])
-            .args(["--bits", bits, "tests/data/jumping_jacks.bvh"])
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .output()
-            .unwrap()
-    };
-    let mean = |out: &std::process::Output| -> f64 {
-        let text = String::from_utf8_lossy(&out.stdout).to_string();
-        let row = text.lines().last().unwrap().to_string();
-        row.split_whitespace().nth(3).unwrap().parse().unwrap()
+        bench_accuracy(&[
+            "--noise",
+            "1",
+            "--scale",
+            "given",
+            "--yaw",
+            "45",
+            "--bits",
+            bits,
+            "tests/data/jumping_jacks.bvh",
+        ])
     };
     let (first, key, all) = (run("first"), run("key:6"), run("all"));
     assert!(first.status.success() && key.status.success() && all.status.success());
     // Bits every quarter second land between the first frame's alone and every frame's.
     assert!(
-        mean(&all) < mean(&key) && mean(&key) < mean(&first),
+        bench_mean(&all) < bench_mean(&key) && bench_mean(&key) < bench_mean(&first),
         "all {} key:6 {} first {}",
-        mean(&all),
-        mean(&key),
-        mean(&first)
+        bench_mean(&all),
+        bench_mean(&key),
+        bench_mean(&first)
     );
     for bad in ["key:0", "key:x", "keys"] {
         let out = run(bad);
@@ -302,33 +316,10 @@ fn ask_lists_the_proposed_bits_most_worth_checking() {
 #[test]
 fn the_accuracy_benchmark_cuts_joints_off() {
     let run = |extra: &[&str]| {
-        std::process::Command::new(env!("CARGO_BIN_EXE_celcap"))
-            .args([
-                "bench-accuracy",
-                "--noise",
-                "0",
-                "--bits",
-                "first",
-                "--scale",
-                "given",
-            ])
-            .args(extra)
-            .arg("tests/data/dab.bvh")
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .output()
-            .unwrap()
+        let args = ["--noise", "0", "--bits", "first", "--scale", "given"];
+        bench_accuracy(&[&args[..], extra, &["tests/data/dab.bvh"]].concat())
     };
-    let mean = |out: &std::process::Output| -> f64 {
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let text = String::from_utf8_lossy(&out.stdout).to_string();
-        let row = text.lines().last().unwrap().to_string();
-        row.split_whitespace().nth(3).unwrap().parse().unwrap()
-    };
-    let (with, without) = (mean(&run(&[])), mean(&run(&["--cut", "Toe"])));
+    let (with, without) = (bench_mean(&run(&[])), bench_mean(&run(&["--cut", "Toe"])));
     assert!(
         without < 1.2 * with + 1.0,
         "with toes {with} mm, without {without} mm"
@@ -347,32 +338,19 @@ fn the_accuracy_benchmark_cuts_joints_off() {
 #[test]
 fn the_accuracy_benchmark_leaves_clicks_out() {
     let run = |drop: &str| {
-        std::process::Command::new(env!("CARGO_BIN_EXE_celcap"))
-            .args([
-                "bench-accuracy",
-                "--noise",
-                "1",
-                "--bits",
-                "first",
-                "--scale",
-                "given",
-            ])
-            .args(["--drop", drop, "tests/data/zombie.bvh"])
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .output()
-            .unwrap()
+        bench_accuracy(&[
+            "--noise",
+            "1",
+            "--bits",
+            "first",
+            "--scale",
+            "given",
+            "--drop",
+            drop,
+            "tests/data/zombie.bvh",
+        ])
     };
-    let mean = |out: &std::process::Output| -> f64 {
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let text = String::from_utf8_lossy(&out.stdout).to_string();
-        let row = text.lines().last().unwrap().to_string();
-        row.split_whitespace().nth(3).unwrap().parse().unwrap()
-    };
-    let (all, some) = (mean(&run("0")), mean(&run("0.03")));
+    let (all, some) = (bench_mean(&run("0")), bench_mean(&run("0.03")));
     assert!(
         some < 1.2 * all + 3.0,
         "every click {all} mm, 3 % left out {some} mm"
