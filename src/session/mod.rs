@@ -288,12 +288,12 @@ impl Session {
 
     /// Solves the whole shot.
     pub fn solve(&self) -> Option<Solved> {
-        solve_observations(
-            &self.skeleton,
-            &self.observations(),
-            &self.times(),
-            &self.solve_options(),
-        )
+        self.solve_with(&self.solve_options())
+    }
+
+    /// Solves the whole shot with these options (the session's, changed).
+    fn solve_with(&self, options: &SolveOptions) -> Option<Solved> {
+        solve_observations(&self.skeleton, &self.observations(), &self.times(), options)
     }
 
     /// The proposed near/far bit the solve is least sure of, where an answer is worth most
@@ -304,12 +304,7 @@ impl Session {
             doubts: true,
             ..self.solve_options()
         };
-        let solved = solve_observations(
-            &self.skeleton,
-            &self.observations(),
-            &self.times(),
-            &options,
-        )?;
+        let solved = self.solve_with(&options)?;
         let placed = |f: usize, j: usize| {
             self.file
                 .mark(f, self.skeleton.name(j))
