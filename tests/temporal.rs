@@ -580,3 +580,53 @@ fn a_mirrored_figure_gets_the_mirrored_answer() {
         }
     }
 }
+
+/// A forearm held forward (the elbow bent square) while the arm is raised sideways from
+/// hanging, seen from a little off the front and the back at 1 px with the first frame's bits:
+/// the forearm stays in front of the body all through. The elbow's hinge alone, carried without
+/// the upper arm's twist, lets it be read pointing back the whole way from some sides; a forearm
+/// hardly points behind the body.
+#[test]
+fn a_forearm_held_forward_while_the_arm_rises_stays_in_front() {
+    use glam::DMat3;
+    let n = 60;
+    let skel = celcap::skeleton::registry::load_skeleton("human").unwrap();
+    let (s, e) = (
+        skel.index_of("LeftShoulder").unwrap(),
+        skel.index_of("LeftElbow").unwrap(),
+    );
+    let wrist = skel.index_of("LeftWrist").unwrap();
+    let rest = skel.rest_positions();
+    let hang = DMat3::from_rotation_z(-90f64.to_radians());
+    // The forearm forward (+z) across the upper arm.
+    let bent = DMat3::from_rotation_y(-90f64.to_radians());
+    let worlds: Vec<Vec<DVec3>> = (0..n)
+        .map(|f| {
+            let t = ((f as f64 - 10.0) / 40.0).clamp(0.0, 1.0);
+            let upper = DMat3::from_rotation_z(-100f64.to_radians() * t) * hang;
+            let mut w = rest.clone();
+            let elbow = rest[s] + upper * (rest[e] - rest[s]);
+            w[e] = elbow;
+            for j in (0..skel.len()).filter(|&j| skel.is_descendant(j, e) && j != e) {
+                w[j] = elbow + upper * bent * (rest[j] - rest[e]);
+            }
+            w
+        })
+        .collect();
+    for w in &worlds {
+        assert!((w[wrist] - w[e]).normalize().z > 0.99);
+    }
+    for yaw in [30.0, 150.0] {
+        for seed in 1..=3 {
+            let (truth, solved) =
+                solve_from_first_bits(&skel, &worlds, &human_view(yaw), 1.0, seed);
+            let wrong: Vec<usize> = (0..n)
+                .filter(|&f| Some(solved.solution.bits[f][wrist]) != truth[f][wrist])
+                .collect();
+            assert!(
+                wrong.is_empty(),
+                "yaw {yaw}, seed {seed}: wrong in frames {wrong:?}"
+            );
+        }
+    }
+}

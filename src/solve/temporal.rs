@@ -474,7 +474,11 @@ pub fn solve_shot_with_tracks(
                         rot: body.first_of(&h.frames)?,
                     })
                 }),
-                front: upper.and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
+                // An upper bone, and a forearm (an elbow's lower bone, a hinge without a
+                // wedge): neither points far behind the body.
+                front: upper
+                    .or(lower_of.filter(|h| h.wedge.is_none()))
+                    .and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
                 outward: upper.and_then(|h| h.outward),
                 // Not a hinge's lower bone: a forearm or shin hangs from its elbow or knee,
                 // not from the body's turn (a figure bowing with its arms hanging).
@@ -663,7 +667,8 @@ type Turns<'a> = &'a [Option<DMat3>];
 struct BonePriors<'a> {
     /// The bone is a hinge's lower bone.
     hinge: Option<HingeInput<'a>>,
-    /// The bone is a hinge's upper bone: the body's forward direction (rest pose) and its turns.
+    /// The bone is a hinge's upper bone or an elbow's forearm: the body's forward direction
+    /// (rest pose) and its turns.
     front: Option<(DVec3, Turns<'a>)>,
     /// The bone is a hinge's upper bone: the limb's outward direction (rest pose), carried by
     /// the turns of [`BonePriors::front`].
@@ -715,12 +720,16 @@ pub const PRIOR_GAIN_CAP: f64 = 32.0;
 /// 10.1 to 8.8 mm, 2 px 67.0 to 66.1.
 pub const CHILD_WEIGHT: f64 = 3.0;
 
-/// Weight of the prior that an upper bone (thigh, upper arm) does not point behind the body
-/// ([`wrong_side_cost`] of its cosine with the forward direction), as the hinge prior's
+/// Weight of the prior that an upper bone (thigh, upper arm) or a forearm does not point behind
+/// the body ([`wrong_side_cost`] of its cosine with the forward direction), as the hinge prior's
 /// ([`super::prior::HINGE_WEIGHT`]).
 pub const FRONT_WEIGHT: f64 = 1.0;
-/// How far behind the body (cosine with the forward direction) an upper bone may point for free:
-/// a thigh or an arm swings back some 30 degrees.
+/// How far behind the body (cosine with the forward direction) an upper bone or a forearm may
+/// point for free: a thigh or an arm swings back some 30 degrees, and a forearm points back only
+/// with the hands behind the back or the head. The forearms' prior (17 December; ten seeds,
+/// first-frame bits, 1 px): 40.2 to 39.7 mm (margin 0: 42.0, 0.15: 40.2, 0.5: 39.7; weight 3
+/// with 0.15: 40.6), exact clicks 8.45 to 8.13, 2 px 56.0 to 54.9, the scale estimated 42.9 to
+/// 42.4; on the held-out file of `docs/accuracy.md` 45.7 to 45.5.
 pub const FRONT_MARGIN: f64 = 0.3;
 
 /// Weight of the prior that a stiff bone stays near its rest direction in the body's frame
