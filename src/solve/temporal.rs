@@ -475,10 +475,12 @@ pub fn solve_shot_with_tracks(
                     })
                 }),
                 // An upper bone, and a forearm (an elbow's lower bone, a hinge without a
-                // wedge): neither points far behind the body.
+                // knee's wedge).
                 front: upper
                     .or(lower_of.filter(|h| h.wedge.is_none()))
                     .and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
+                // Neither an upper arm nor a forearm points far behind the body.
+                behind: upper.or(lower_of).is_some_and(|h| h.wedge.is_none()),
                 outward: upper.and_then(|h| h.outward),
                 // Not a hinge's lower bone: a forearm or shin hangs from its elbow or knee,
                 // not from the body's turn (a figure bowing with its arms hanging).
@@ -670,6 +672,9 @@ struct BonePriors<'a> {
     /// The bone is a hinge's upper bone or an elbow's forearm: the body's forward direction
     /// (rest pose) and its turns.
     front: Option<(DVec3, Turns<'a>)>,
+    /// The bone pays for pointing behind the body ([`FRONT_WEIGHT`]): an upper arm or a
+    /// forearm (for a thigh the forward direction serves [`BonePriors::outward`]).
+    behind: bool,
     /// The bone is a hinge's upper bone: the limb's outward direction (rest pose), carried by
     /// the turns of [`BonePriors::front`].
     outward: Option<Outward>,
@@ -720,16 +725,21 @@ pub const PRIOR_GAIN_CAP: f64 = 32.0;
 /// 10.1 to 8.8 mm, 2 px 67.0 to 66.1.
 pub const CHILD_WEIGHT: f64 = 3.0;
 
-/// Weight of the prior that an upper bone (thigh, upper arm) or a forearm does not point behind
-/// the body ([`wrong_side_cost`] of its cosine with the forward direction), as the hinge prior's
+/// Weight of the prior that an upper arm or a forearm does not point behind the body
+/// ([`wrong_side_cost`] of its cosine with the forward direction), as the hinge prior's
 /// ([`super::prior::HINGE_WEIGHT`]).
+///
+/// Measured 17 December (ten seeds, first-frame bits, 1 px): the forearms' prior, 40.2 to 39.7
+/// mm (margin 0: 42.0, 0.15: 40.2, 0.5: 39.7; weight 3 with 0.15: 40.6), exact clicks 8.45 to
+/// 8.13, 2 px 56.0 to 54.9, the scale estimated 42.9 to 42.4; on the held-out file of
+/// `docs/accuracy.md` 45.7 to 45.5. The upper arms' margin at 0.2: 40.6 mm, 0.45: 43.8. Thighs
+/// had the prior too until then; without it (their knee and outward priors decide) 39.7 mm
+/// still, the held-out file 45.5 to 44.5 and exact clicks there 14.4 to 11.5 (a thigh's margin
+/// of 0.2: 47.3; of 0.45 or more, as none).
 pub const FRONT_WEIGHT: f64 = 1.0;
-/// How far behind the body (cosine with the forward direction) an upper bone or a forearm may
-/// point for free: a thigh or an arm swings back some 30 degrees, and a forearm points back only
-/// with the hands behind the back or the head. The forearms' prior (17 December; ten seeds,
-/// first-frame bits, 1 px): 40.2 to 39.7 mm (margin 0: 42.0, 0.15: 40.2, 0.5: 39.7; weight 3
-/// with 0.15: 40.6), exact clicks 8.45 to 8.13, 2 px 56.0 to 54.9, the scale estimated 42.9 to
-/// 42.4; on the held-out file of `docs/accuracy.md` 45.7 to 45.5.
+/// How far behind the body (cosine with the forward direction) an upper arm or a forearm may
+/// point for free: an arm swings back some 30 degrees, and a forearm points back only with the
+/// hands behind the back or the head.
 pub const FRONT_MARGIN: f64 = 0.3;
 
 /// Weight of the prior that a stiff bone stays near its rest direction in the body's frame
@@ -891,8 +901,10 @@ fn solve_bone(
             for (k, pr) in prior.iter_mut().enumerate() {
                 let Some(rot) = rots[s + k] else { continue };
                 let cf = reading_cos(plane[k], depth_abs[k], rot * fw);
-                for (p, c) in pr.iter_mut().zip(cf) {
-                    *p += priors.gain * FRONT_WEIGHT * r * r * wrong_side_cost(c, FRONT_MARGIN);
+                if priors.behind {
+                    for (p, c) in pr.iter_mut().zip(cf) {
+                        *p += priors.gain * FRONT_WEIGHT * r * r * wrong_side_cost(c, FRONT_MARGIN);
+                    }
                 }
                 // Across the body, on the same turn and forward cosine.
                 if let Some(ow) = &priors.outward {
