@@ -630,3 +630,31 @@ fn a_forearm_held_forward_while_the_arm_rises_stays_in_front() {
         }
     }
 }
+
+/// A leg raised forward 60 degrees, straight, seen from the front and from 45 degrees off with
+/// the camera a little above (so the standing leg points a little away): the thigh crosses the
+/// picture plane toward the camera and is read so, with exact clicks. Its mirror image, swung
+/// back, stays nearer the leg's rest direction all through; a prior that took a bone as stiff
+/// because one of its readings kept near its rest direction read the leg swung back for 90
+/// frames of 120.
+#[test]
+fn a_leg_raised_forward_is_not_read_swung_back() {
+    use glam::DMat3;
+    let n = 120;
+    let (skel, worlds) = turned_human("RightHip", n, |f| {
+        let t = ((f as f64 - 10.0) / 40.0).clamp(0.0, 1.0);
+        DMat3::from_rotation_x(-60f64.to_radians() * t)
+    });
+    let knee = skel.index_of("RightKnee").unwrap();
+    for yaw in [0.0, 315.0] {
+        let view = View {
+            camera: OrbitCamera::new(yaw, 10.0),
+            ..human_view(yaw)
+        };
+        let (truth, solved) = solve_from_first_bits(&skel, &worlds, &view, 0.0, 1);
+        let wrong: Vec<usize> = (0..n)
+            .filter(|&f| Some(solved.solution.bits[f][knee]) != truth[f][knee])
+            .collect();
+        assert!(wrong.is_empty(), "yaw {yaw}: wrong in frames {wrong:?}");
+    }
+}

@@ -482,9 +482,13 @@ pub fn solve_shot_with_tracks(
                 // Neither an upper arm nor a forearm points far behind the body.
                 behind: upper.or(lower_of).is_some_and(|h| h.wedge.is_none()),
                 outward: upper.and_then(|h| h.outward),
-                // Not a hinge's lower bone: a forearm or shin hangs from its elbow or knee,
-                // not from the body's turn (a figure bowing with its arms hanging).
-                rest: if lower_of.is_some() {
+                // Not a hinge's bone. A forearm or shin hangs from its elbow or knee, not from
+                // the body's turn (a figure bowing with its arms hanging). A thigh or upper arm
+                // turns on a ball joint through a wide range: a run whose one reading keeps
+                // near the rest direction is no sign that it is the bone's (a leg raised
+                // forward seen from the front and a little above: its mirror image, swung
+                // back, stays nearer the leg's rest direction).
+                rest: if lower_of.is_some() || upper.is_some() {
                     None
                 } else {
                     body.first_of(&rest_cands[j])
@@ -746,7 +750,12 @@ pub const FRONT_MARGIN: f64 = 0.3;
 /// (the squared shortfall of the cosine below [`REST_COS`]), as [`super::prior::HINGE_WEIGHT`].
 /// With the limb and trunk priors (16 December, ten seeds, first-frame bits): 1 px 0.1 43.2 mm,
 /// 0.3 42.9, 0.5 43.1, 1 43.3, 3 44.1; with 0.3 exact clicks 8.8 to 8.5, 2 px 64.3 to 64.0 (the
-/// hinge and front weights at 0.3 or 3: 43.7-44.7, no better than 1).
+/// hinge and front weights at 0.3 or 3: 43.7-44.7, no better than 1). Thighs and upper arms
+/// had it too until 17 December; without it (ten seeds, 1 px, first-frame bits) 39.7 to 39.8
+/// mm, the scale estimated 42.4 both, 2 px 54.9 to 55.2, at 30 fps 41.1 to 41.4; the held-out
+/// file of `docs/accuracy.md` 44.5 to 33.4 mm, exact clicks there 11.5 to 0.00, 2 px 53.9 to
+/// 43.9 (a thigh touching the picture plane in a crouch and coming back was read crossing it
+/// for 190 frames: the mirror image stayed nearer the rest direction).
 pub const REST_WEIGHT: f64 = 0.3;
 /// The cosine with its rest direction a stiff bone keeps (60 degrees).
 pub const REST_COS: f64 = 0.5;
