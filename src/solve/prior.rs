@@ -11,8 +11,8 @@
 //! the side costs ([`hinge_side`]); a nearly straight joint costs nothing either way. A knee also
 //! folds within a wedge about its side (the thigh's twist: [`Hinge::wedge`]); [`fold_costs`] is
 //! what a hinge costs a lower bone's readings, which its upper bone's readings hear of too. The
-//! same turns carry the body's forward direction (an upper bone hardly points behind the body; a
-//! trunk bone hardly leans back: [`trunk_cost`]), a limb's outward direction (a thigh hardly
+//! same turns carry the body's forward direction (an upper arm or forearm hardly points behind
+//! the body; a trunk bone hardly leans back: [`trunk_cost`]), a limb's outward direction (a thigh hardly
 //! crosses under the body, an upper arm crosses only in front of the chest: [`crossing_cost`])
 //! and a stiff bone's rest direction ([`rest_dir`]). A rigid group that is not flat also has a
 //! handedness its mirror image reverses ([`Handedness`]).
@@ -34,8 +34,9 @@ pub struct Hinge {
     pub frames: Vec<usize>,
     /// The side the lower bone folds toward, rest coordinates, unit.
     pub side: DVec3,
-    /// The body's forward direction (rest coordinates, unit) when known: a hip or shoulder
-    /// hardly swings the upper bone behind the body.
+    /// The body's forward direction (rest coordinates, unit) when known: a shoulder hardly
+    /// swings the upper arm behind the body, nor an elbow the forearm (a thigh's serves its
+    /// outward direction).
     pub front: Option<DVec3>,
     /// Away from the body's middle at the upper bone's start (rest coordinates), when the body's
     /// forward and up are known: an upper bone hardly crosses under or through the body.

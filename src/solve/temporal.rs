@@ -968,7 +968,7 @@ fn solve_bone(
                 }
             }
         }
-        // A stiff bone (a collar bone, a spine segment, a thigh in a walk): one of its two
+        // A stiff bone (a collar bone, a spine segment, a neck): one of its two
         // readings stays near its rest direction carried by the body's turn, all through the run.
         if let Some(rots) = priors.rest {
             let cos: Vec<Option<[f64; 2]>> = (0..len)
