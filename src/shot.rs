@@ -44,8 +44,12 @@ pub struct SessionShot {
 /// Default frame rate when the input gives none.
 pub const DEFAULT_FPS: f64 = 24.0;
 
-/// Loads a shot. `skeleton` is required for keypoints files (they do not name one).
+/// Loads a shot. `skeleton` is required for keypoints files (they do not name one); `-` is a
+/// keypoints file on standard input.
 pub fn load_shot(input: &Path, skeleton: Option<&str>) -> Result<Shot> {
+    if crate::formats::is_stdin(input) {
+        return load_keypoints_shot(input, skeleton);
+    }
     let ext = input
         .extension()
         .and_then(|e| e.to_str())

@@ -60,6 +60,39 @@ fn solves_the_bundled_example_with_every_frame_and_index() {
     }
 }
 
+/// `-` reads the keypoints from standard input: the same answer as from the file, and bad
+/// input named as `-` with its line and column, exit 2, no panic.
+#[test]
+fn keypoints_on_standard_input_solve_as_from_the_file() {
+    let args = ["--skeleton", "tests/data/jumping_jacks.bvh"];
+    let from_file = celcap()
+        .args(["solve", "sessions/example-keypoints.json"])
+        .args(args)
+        .output()
+        .unwrap();
+    assert!(from_file.status.success());
+    let piped = celcap()
+        .args(["solve", "-"])
+        .args(args)
+        .write_stdin(std::fs::read("sessions/example-keypoints.json").unwrap())
+        .output()
+        .unwrap();
+    assert!(
+        piped.status.success(),
+        "{}",
+        String::from_utf8_lossy(&piped.stderr)
+    );
+    assert_eq!(piped.stdout, from_file.stdout);
+    celcap()
+        .args(["solve", "-"])
+        .args(args)
+        .write_stdin("{\n  \"format\": \"celcap-keypoints/1\",\n  \"frames\": 3\n}")
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("celcap: -, line 3"))
+        .stderr(predicate::str::contains("panicked").not());
+}
+
 #[test]
 fn unclicked_joints_and_their_children_are_null() {
     let dir = tempfile::tempdir().unwrap();

@@ -12,8 +12,9 @@ use crate::solve::Solved;
 /// Options every solving command shares.
 #[derive(Debug, Args, Clone)]
 pub struct ShotArgs {
-    /// The input: a celcap-keypoints/1 JSON file, or a celcap-session/1 .yaml session (every
-    /// frame, in-betweens included; the session names its skeleton).
+    /// The input: a celcap-keypoints/1 JSON file (`-`: read from standard input), or a
+    /// celcap-session/1 .yaml session (every frame, in-betweens included; the session names its
+    /// skeleton).
     pub input: PathBuf,
     /// The skeleton: a plugin id (human, cartoon, pikachu, ...) or a .yaml/.bvh/.gltf/.glb
     /// file. Required for keypoints files.

@@ -26,6 +26,11 @@ pub fn read_text(path: &Path) -> Result<String, Error> {
         .into());
     }
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    text_of(bytes, path)
+}
+
+/// `bytes` read from `path` as text, or an error naming it.
+fn text_of(bytes: Vec<u8>, path: &Path) -> Result<String, Error> {
     String::from_utf8(bytes).map_err(|e| {
         InputError::new(format!(
             "not UTF-8 text (invalid byte at offset {})",
@@ -36,10 +41,39 @@ pub fn read_text(path: &Path) -> Result<String, Error> {
     })
 }
 
-/// Reads and checks a celcap-keypoints/1 file.
+/// Reads and checks a celcap-keypoints/1 file; `-` reads it from standard input (a pipeline's
+/// keypoints: `... | celcap solve - --skeleton human`).
 pub fn read_keypoints(path: &Path) -> Result<keypoints::KeypointsFile, Error> {
-    let src = read_text(path)?;
+    let src = if is_stdin(path) {
+        read_stdin(path)?
+    } else {
+        read_text(path)?
+    };
     keypoints::parse(&src).map_err(|e| e.in_file(path).into())
+}
+
+/// Whether a path given on the command line means standard input (`-`).
+pub fn is_stdin(path: &Path) -> bool {
+    path.as_os_str() == "-"
+}
+
+/// Standard input as text, with [`read_text`]'s limits; errors name `path` (`-`).
+fn read_stdin(path: &Path) -> Result<String, Error> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    std::io::stdin()
+        .lock()
+        .take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(InputError::new(format!(
+            "standard input is too large (more than {MAX_FILE_BYTES} bytes)"
+        ))
+        .in_file(path)
+        .into());
+    }
+    text_of(bytes, path)
 }
 
 /// Why a picture file is cut short where its decoder would not say so: a JPEG cut inside its
