@@ -12,10 +12,10 @@
 //! folds within a wedge about its side (the thigh's twist: [`Hinge::wedge`]); [`fold_costs`] is
 //! what a hinge costs a lower bone's readings, which its upper bone's readings hear of too. The
 //! same turns carry the body's forward direction (an upper arm or forearm hardly points behind
-//! the body; a trunk bone hardly leans back: [`trunk_cost`]), a limb's outward direction (a thigh hardly
-//! crosses under the body, an upper arm crosses only in front of the chest: [`crossing_cost`])
-//! and a stiff bone's rest direction ([`rest_dir`]). A rigid group that is not flat also has a
-//! handedness its mirror image reverses ([`Handedness`]).
+//! the body; a trunk bone hardly leans back: [`trunk_cost`]), a limb's outward direction (a
+//! thigh hardly crosses under the body, an upper arm crosses only in front of the chest:
+//! [`crossing_cost`]) and a stiff bone's rest direction ([`rest_dir`]). A rigid group that is
+//! not flat also has a handedness its mirror image reverses ([`Handedness`]).
 
 use glam::{DMat3, DVec2, DVec3};
 
