@@ -36,6 +36,9 @@ pub struct Shot {
 pub struct SessionShot {
     /// Per frame: key, own clicks, in-between, or nothing.
     pub status: Vec<crate::session::FrameStatus>,
+    /// Per frame and joint, whether the animator can give the bit there
+    /// ([`crate::session::Session::can_give_bit`]).
+    pub bits_to_give: Vec<Vec<bool>>,
     /// Unsaved journal edits included (the session is open elsewhere or a run ended unsaved).
     pub journal_edits: usize,
     pub warnings: Vec<String>,
@@ -129,6 +132,7 @@ fn load_session_shot(input: &Path, skeleton: Option<&str>) -> Result<Shot> {
     let frames = session.observations();
     let n = frames.len();
     let status = session.frame_statuses();
+    let bits_to_give = session.bits_to_give();
     Ok(Shot {
         indices: (0..n).collect(),
         images: (0..n)
@@ -143,6 +147,7 @@ fn load_session_shot(input: &Path, skeleton: Option<&str>) -> Result<Shot> {
         source: input.to_path_buf(),
         session: Some(SessionShot {
             status,
+            bits_to_give,
             journal_edits,
             warnings,
         }),

@@ -73,8 +73,8 @@ pub struct SolveArgs {
     pub write_proposed: bool,
     /// List on stderr the N proposed near/far bits most worth checking by eye (where the solve
     /// is least sure and a wrong guess moves the most), one line each: frame index, joint, the
-    /// bit proposed. Give those bits in the input and solve again. (In a session, only frames
-    /// with their own clicks.)
+    /// bit proposed. Give those bits in the input and solve again. (In a session, only joints
+    /// placed on their frame, as the annotator's `b`: an in-between takes its keys' bits.)
     #[arg(long, value_name = "N")]
     pub ask: Option<usize>,
 }
@@ -151,19 +151,19 @@ pub fn report(solved: &Solved, shot: &Shot, verbose: bool) {
 fn ask_report(solved: &Solved, shot: &Shot, n: usize) {
     let sk = &shot.skeleton;
     let sol = &solved.solution;
-    // In a session, a bit is given on a frame with its own clicks (an in-between takes its
-    // key's).
-    let own = |f: usize| {
+    // In a session, only where the animator can give the bit (as `b` in the annotator).
+    let can_give = |f: usize, j: usize| {
         shot.session.as_ref().is_none_or(|s| {
-            matches!(
-                s.status.get(f),
-                Some(crate::session::FrameStatus::Key | crate::session::FrameStatus::Own)
-            )
+            s.bits_to_give
+                .get(f)
+                .and_then(|row| row.get(j))
+                .copied()
+                .unwrap_or(false)
         })
     };
     let list: Vec<_> = crate::solve::ask::doubtful_bits(sk, sol)
         .into_iter()
-        .filter(|d| own(d.frame))
+        .filter(|d| can_give(d.frame, d.joint))
         .collect();
     eprintln!(
         "celcap: {} proposed bits worth checking (of {} stretches a guess covers)",

@@ -171,6 +171,25 @@ impl Session {
             .collect()
     }
 
+    /// Whether the animator can give joint `joint`'s near/far bit on frame `frame`: where they
+    /// placed it (a bit belongs to a placed joint; an in-between takes its keys').
+    pub fn can_give_bit(&self, frame: usize, joint: usize) -> bool {
+        self.file
+            .mark(frame, self.skeleton.name(joint))
+            .is_some_and(|m| m.at.is_some())
+    }
+
+    /// Per frame and joint, [`Session::can_give_bit`].
+    pub fn bits_to_give(&self) -> Vec<Vec<bool>> {
+        (0..self.frame_count)
+            .map(|f| {
+                (0..self.skeleton.len())
+                    .map(|j| self.can_give_bit(f, j))
+                    .collect()
+            })
+            .collect()
+    }
+
     /// How a frame gets its joints.
     pub fn frame_status(&self, frame: usize) -> FrameStatus {
         self.status_with(frame, &self.observation(frame))
@@ -305,14 +324,9 @@ impl Session {
             ..self.solve_options()
         };
         let solved = self.solve_with(&options)?;
-        let placed = |f: usize, j: usize| {
-            self.file
-                .mark(f, self.skeleton.name(j))
-                .is_some_and(|m| m.at.is_some())
-        };
         crate::solve::ask::doubtful_bits(&self.skeleton, &solved.solution)
             .into_iter()
-            .find(|d| placed(d.frame, d.joint))
+            .find(|d| self.can_give_bit(d.frame, d.joint))
             .and_then(|d| {
                 let bit = *solved.solution.bits.get(d.frame)?.get(d.joint)?;
                 Some((d.frame, d.joint, bit))
@@ -365,6 +379,23 @@ mod tests {
         assert_eq!(o.points[0], Some(DVec2::ZERO));
         assert!(o.points[1].is_none());
         assert_eq!(s.observation(3).points[0], Some(DVec2::new(50.0, 25.0)));
+    }
+
+    /// A bit can be given where the joint is placed: not on an in-between (it takes its keys'),
+    /// nor for a joint a key frame leaves out.
+    #[test]
+    fn bits_can_be_given_where_joints_are_placed() {
+        let mut s = session();
+        click(&mut s, 2, "Hips", 100.0, 50.0, None);
+        click(&mut s, 2, "Spine", 100.0, 30.0, None);
+        click(&mut s, 6, "Hips", 140.0, 50.0, None);
+        let spine = s.skeleton.index_of("Spine").unwrap();
+        let give = s.bits_to_give();
+        assert_eq!(give.len(), 10);
+        assert!(give[2][0] && give[2][spine]);
+        assert!(give[6][0] && !give[6][spine]);
+        assert!(!give[4][0] && !give[4][spine], "an in-between");
+        assert_eq!(give[2][spine], s.can_give_bit(2, spine));
     }
 
     #[test]
