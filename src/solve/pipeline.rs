@@ -117,6 +117,13 @@ pub fn bridge_gaps(
     frames: &[FrameObs],
 ) -> Option<(Vec<FrameObs>, Vec<Vec<bool>>)> {
     let (nf, nj) = (frames.len(), skeleton.len());
+    // A gap is a joint left out of a frame: none, nothing to bridge (one cheap pass).
+    if frames
+        .iter()
+        .all(|o| o.points.len() >= nj && o.points[..nj].iter().all(Option::is_some))
+    {
+        return None;
+    }
     let mut out: Option<(Vec<FrameObs>, Vec<Vec<bool>>)> = None;
     for j in 0..nj {
         let clicked = |obs: &[FrameObs], f: usize, k: usize| {
