@@ -465,6 +465,9 @@ pub fn solve_shot_with_tracks(
             let solved = |k: usize| finished(&outs[k]).bone.as_slice();
             let upper = upper_of[j];
             let lower_of = hinges.iter().find(|h| h.lower == j);
+            // The hinge whose forward direction the bone's priors read: an upper bone's, and
+            // a forearm's (an elbow's lower bone, a hinge without a knee's wedge).
+            let front_hinge = upper.or(lower_of.filter(|h| h.wedge.is_none()));
             let priors = BonePriors {
                 // A hinge on this bone, with the upper bone as solved and the body's turn.
                 hinge: lower_of.and_then(|h| {
@@ -474,13 +477,9 @@ pub fn solve_shot_with_tracks(
                         rot: body.first_of(&h.frames)?,
                     })
                 }),
-                // An upper bone, and a forearm (an elbow's lower bone, a hinge without a
-                // knee's wedge).
-                front: upper
-                    .or(lower_of.filter(|h| h.wedge.is_none()))
-                    .and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
+                front: front_hinge.and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
                 // Neither an upper arm nor a forearm points far behind the body.
-                behind: upper.or(lower_of).is_some_and(|h| h.wedge.is_none()),
+                behind: front_hinge.is_some_and(|h| h.wedge.is_none()),
                 outward: upper.and_then(|h| h.outward),
                 // Not a hinge's bone. A forearm or shin hangs from its elbow or knee, not from
                 // the body's turn (a figure bowing with its arms hanging). A thigh or upper arm
