@@ -10,9 +10,14 @@
 use super::ShotSolution;
 use crate::skeleton::Skeleton;
 
-/// Below this share of its length a bone is in the picture plane: its bit moves little, and an
-/// animator can hardly tell it.
-pub const IN_PLANE: f64 = 0.3;
+/// Below this share of its length (some 12 degrees out of the picture plane) a bone is in it:
+/// its bit moves little, and an animator can hardly tell it. A spine segment of a figure seen a
+/// little from above is out of the plane by less than 0.3 of its length, but a wrong bit there
+/// moves the whole upper body: asked for down to 0.2 (against 0.3; accuracy benchmark, ten
+/// seeds, 1 px, first-frame bits), 10 answers 32.2 mm (32.0), 20 29.0 (29.5), 40 24.9 (25.9),
+/// 80 21.7 (24.2); four seeds, 160 answers 19.8 (23.8). Down to 0.15 (four seeds): 160 answers
+/// 19.2, but 40 answers 24.7 against 24.5 with 0.2.
+pub const IN_PLANE: f64 = 0.2;
 
 /// The margin at which a reading is wrong about half as often as a coin would be. Measured on
 /// the accuracy benchmark (1 px, first-frame bits, seed 1, bones out of the plane, by tenths of
@@ -164,5 +169,42 @@ mod tests {
         }
         assert_eq!(most_doubtful(&skel, &sol), None);
         assert!(wrong_chance(0.0) == 0.5 && wrong_chance(5.0) < 0.01);
+    }
+
+    #[test]
+    fn a_spine_segment_a_little_out_of_the_plane_is_asked_before_a_sure_limb() {
+        // A figure seen a little from above: the chest's segment a quarter of its length out of
+        // the picture plane and doubtful, carrying the whole upper body; every other bone half
+        // its length out and sure. The segment is asked about; a flat one (a tenth) is not.
+        let skel = load_skeleton("human").unwrap();
+        let nj = skel.len();
+        let chest = skel.index_of("Chest").unwrap();
+        let rest = skel.rest_positions();
+        let sol = |out: f64| {
+            let poses = (0..20)
+                .map(|_| {
+                    let mut p = FramePose::absent(nj);
+                    p.joints[0] = Some(rest[0]);
+                    for j in 1..nj {
+                        let par = skel.joints[j].parent.unwrap();
+                        let k = if j == chest { out } else { 0.5 };
+                        let dz = DVec3::new(0.0, 0.0, k * skel.bone_length(j));
+                        p.joints[j] = Some(p.joints[par].unwrap() + dz);
+                    }
+                    p
+                })
+                .collect();
+            let mut doubt = vec![vec![5.0; nj]; 20];
+            for row in &mut doubt {
+                row[chest] = 0.05;
+            }
+            ShotSolution {
+                poses,
+                doubt,
+                ..Default::default()
+            }
+        };
+        assert_eq!(most_doubtful(&skel, &sol(0.25)).map(|x| x.1), Some(chest));
+        assert_ne!(most_doubtful(&skel, &sol(0.1)).map(|x| x.1), Some(chest));
     }
 }
