@@ -605,7 +605,8 @@ const STIFF_SLACK: f64 = 0.05;
 
 /// Adds the cost of readings away from a stiff bone's rest direction (`cos[k]`: the cosine of
 /// the near and far readings with it, per frame of the run), when the run shows the bone stiff:
-/// one of its readings keeps at least [`REST_COS`] in [`REST_SHARE`] of the frames.
+/// one of its readings keeps at least [`REST_COS`] in [`REST_SHARE`] of the frames. Within the
+/// slack, the reading nearer the rest direction is a little cheaper ([`REST_PULL`]).
 fn stiff_prior(prior: &mut [[f64; 2]], cos: &[Option<[f64; 2]>], r: f64, gain: f64) {
     let mut best: Vec<f64> = cos.iter().flatten().map(|c| c[0].max(c[1])).collect();
     if best.is_empty() {
@@ -625,7 +626,7 @@ fn stiff_prior(prior: &mut [[f64; 2]], cos: &[Option<[f64; 2]>], r: f64, gain: f
         if let Some(c) = c {
             for side in 0..2 {
                 let v = (thr - c[side]).max(0.0) * scale;
-                pr[side] += gain * REST_WEIGHT * r * r * v * v;
+                pr[side] += gain * r * r * (REST_WEIGHT * v * v + REST_PULL * (1.0 - c[side]));
             }
         }
     }
@@ -756,6 +757,15 @@ pub const FRONT_MARGIN: f64 = 0.3;
 /// 43.9 (a thigh touching the picture plane in a crouch and coming back was read crossing it
 /// for 190 frames: the mirror image stayed nearer the rest direction).
 pub const REST_WEIGHT: f64 = 0.3;
+/// Weight of a stiff bone's pull toward its rest direction, `1 - cos` of a reading with it, as
+/// [`REST_WEIGHT`]: a tie-breaker where both readings are within the slack (a spine segment of
+/// a figure seen a little from above, both readings some 10 degrees off the picture plane, whose
+/// sign the clicks' noise flips at no cost to the dynamic programming). On the accuracy benchmark
+/// (ten seeds, 1 px, first-frame bits): none 39.8 mm, 0.005 39.1, 0.01 39.1, 0.02 39.0; with
+/// 0.01 exact clicks 8.13 both, the held-out file of `docs/accuracy.md` 33.4 to 33.3 (34.1 with
+/// 0.02); four seeds, the scale estimated 42.6 to 42.1, 2 px 56.7 to 56.1, 30 fps 40.4 to 39.6,
+/// 40 asked bits 24.5 to 23.9.
+pub const REST_PULL: f64 = 0.01;
 /// The cosine with its rest direction a stiff bone keeps (60 degrees).
 pub const REST_COS: f64 = 0.5;
 /// A bone is stiff in a run of frames when one of its readings keeps [`REST_COS`] in this share
@@ -1393,14 +1403,19 @@ mod tests {
     }
 
     #[test]
-    fn a_stiff_bone_costs_only_for_readings_away_from_its_rest_direction() {
+    fn a_stiff_bone_costs_for_readings_away_from_its_rest_direction() {
         // One reading keeps cos 0.95 with the rest direction all through, the other swings.
         let cos: Vec<Option<[f64; 2]>> = (0..50)
             .map(|f| Some([0.95, (f as f64 * 0.3).cos()]))
             .collect();
         let mut prior = vec![[0.0; 2]; 50];
         stiff_prior(&mut prior, &cos, 2.0, 1.0);
-        assert!(prior.iter().all(|p| p[0] == 0.0));
+        // Only the pull toward the rest direction on the reading that keeps it.
+        let pull = 4.0 * REST_PULL * 0.05;
+        assert!(
+            prior.iter().all(|p| (p[0] - pull).abs() < 1e-12),
+            "{prior:?}"
+        );
         assert!(prior.iter().any(|p| p[1] > 1.0), "{prior:?}");
         // A loose bone (both readings far from rest in some frames) gets nothing.
         let loose: Vec<Option<[f64; 2]>> = (0..50)
@@ -1409,5 +1424,15 @@ mod tests {
         let mut prior = vec![[0.0; 2]; 50];
         stiff_prior(&mut prior, &loose, 2.0, 1.0);
         assert!(prior.iter().all(|p| p == &[0.0, 0.0]));
+    }
+
+    #[test]
+    fn of_two_readings_within_a_stiff_bones_slack_the_nearer_its_rest_direction_is_cheaper() {
+        // A spine segment seen a little from above: its readings at cos 1.0 and 0.96 with the
+        // rest direction, both within the slack of what it keeps.
+        let cos: Vec<Option<[f64; 2]>> = (0..50).map(|_| Some([1.0, 0.96])).collect();
+        let mut prior = vec![[0.0; 2]; 50];
+        stiff_prior(&mut prior, &cos, 1.0, 1.0);
+        assert!(prior.iter().all(|p| p[0] < p[1]), "{prior:?}");
     }
 }
