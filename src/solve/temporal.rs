@@ -761,11 +761,11 @@ pub const REST_WEIGHT: f64 = 0.3;
 /// [`REST_WEIGHT`]: a tie-breaker where both readings are within the slack (a spine segment of
 /// a figure seen a little from above, both readings some 10 degrees off the picture plane, whose
 /// sign the clicks' noise flips at no cost to the dynamic programming). On the accuracy benchmark
-/// (ten seeds, 1 px, first-frame bits): none 39.8 mm, 0.005 39.1, 0.01 39.1, 0.02 39.0; with
-/// 0.01 exact clicks 8.13 both, the held-out file of `docs/accuracy.md` 33.4 to 33.3 (34.1 with
-/// 0.02); four seeds, the scale estimated 42.6 to 42.1, 2 px 56.7 to 56.1, 30 fps 40.4 to 39.6,
-/// 40 asked bits 24.5 to 23.9.
-pub const REST_PULL: f64 = 0.01;
+/// (ten seeds, first-frame bits; the table's motions / the held-out file of `docs/accuracy.md`):
+/// none 39.8 / 33.4 mm, 0.005 39.1 / 33.3, 0.01 39.1 / 33.3, 0.02 39.0 / 34.1; with 0.005 the
+/// scale estimated 42.4 / 36.6 to 41.8 / 36.9, 2 px 55.2 / 43.9 to 54.5 / 44.4, exact clicks 8.13
+/// / 0.00 both (0.01: the held-out file's scale estimated 37.2, 2 px 45.2, exact clicks 0.48).
+pub const REST_PULL: f64 = 0.005;
 /// The cosine with its rest direction a stiff bone keeps (60 degrees).
 pub const REST_COS: f64 = 0.5;
 /// A bone is stiff in a run of frames when one of its readings keeps [`REST_COS`] in this share
