@@ -14,9 +14,9 @@ use crate::skeleton::Skeleton;
 /// its bit moves little, and an animator can hardly tell it. A spine segment of a figure seen a
 /// little from above is out of the plane by less than 0.3 of its length, but a wrong bit there
 /// moves the whole upper body: asked for down to 0.2 (against 0.3; accuracy benchmark, ten
-/// seeds, 1 px, first-frame bits), 10 answers 32.2 mm (32.0), 20 29.0 (29.5), 40 24.9 (25.9),
-/// 80 21.7 (24.2); four seeds, 160 answers 19.8 (23.8). Down to 0.15 (four seeds): 160 answers
-/// 19.2, but 40 answers 24.7 against 24.5 with 0.2.
+/// seeds, 1 px, first-frame bits, before [`super::temporal::REST_PULL`]), 10 answers 32.2 mm
+/// (32.0), 20 29.0 (29.5), 40 24.9 (25.9), 80 21.7 (24.2); four seeds, 160 answers 19.8
+/// (23.8). Down to 0.15 (four seeds): 160 answers 19.2, but 40 answers 24.7 against 24.5.
 pub const IN_PLANE: f64 = 0.2;
 
 /// The margin at which a reading is wrong about half as often as a coin would be. Measured on
@@ -44,8 +44,8 @@ pub struct Doubtful {
 }
 
 /// Every stretch of frames a bone is proposed out of the picture plane on one side and one
-/// margin, the most worth asking about first: the likely wrongness times the depth it carries. Empty
-/// without margins or a proposed bit out of the plane.
+/// margin, the most worth asking about first: the likely wrongness times the depth it carries.
+/// Empty without margins or a proposed bit out of the plane.
 pub fn doubtful_bits(skel: &Skeleton, sol: &ShotSolution) -> Vec<Doubtful> {
     let nj = skel.len();
     let carried: Vec<f64> = (0..nj)
