@@ -765,8 +765,8 @@ pub const REST_WEIGHT: f64 = 0.3;
 /// none 39.8 / 33.4 mm, 0.005 39.1 / 33.3, 0.01 39.1 / 33.3, 0.02 39.0 / 34.1; with 0.005 the
 /// scale estimated 42.4 / 36.6 to 41.8 / 36.9, 2 px 55.2 / 43.9 to 54.5 / 44.4, exact clicks 8.13
 /// / 0.00 both (0.01: the held-out file's scale estimated 37.2, 2 px 45.2, exact clicks 0.48).
-/// The gain is spread over the stiff bones (only the trunk's: 39.5 mm, four seeds; only the
-/// others: 39.45). Through the command line at the files' own 30 fps the held-out file read
+/// The gain is spread over the stiff bones (at 0.01, six seeds: only the trunk's 39.5 mm, only
+/// the other bones alone 39.45, against 39.8 without and 39.0 everywhere). Through the command line at the files' own 30 fps the held-out file read
 /// 33.6 to 35.2 mm (24 runs): on a motion the priors were not tuned on it is no clear gain.
 pub const REST_PULL: f64 = 0.005;
 /// The cosine with its rest direction a stiff bone keeps (60 degrees).
