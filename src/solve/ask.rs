@@ -5,7 +5,10 @@
 //! on one margin) are weighed whole: how likely the reading is wrong, from its margin, times how
 //! much of the pose it would move. (Stretches joined across changes of margin, weighed by the
 //! least, asked worse on the benchmark: ten seeds, 40 answers, 30.3 mm against 26.7, both with
-//! the margin unit 0.4.)
+//! the margin unit 0.4.) How much of the pose: the bone's depth over the stretch times the square
+//! root of the number of joints it carries ([`CARRIED_POWER`]), not the number itself: a bit
+//! answered near the root moves many joints, but weighing it by their number asked worse (the
+//! chest's and spine's stretches first, before longer ones of the limbs).
 
 use super::ShotSolution;
 use crate::skeleton::Skeleton;
@@ -26,6 +29,14 @@ pub const IN_PLANE: f64 = 0.2;
 /// 32.0 / 26.7, with 2.0 32.5 / 26.5.
 pub const DOUBT_SCALE: f64 = 1.0;
 
+/// The power of the number of joints a bone carries (itself and every joint below it) in a
+/// stretch's stake. On the accuracy benchmark (1 px, first-frame bits, ten seeds; 10 / 20 / 40
+/// / 80 answers): 1 31.6 / 28.5 / 24.4 / 21.4 mm, 0.5 31.1 / 27.4 / 23.9 / 21.1; four seeds,
+/// 10 / 40 answers: 0 31.3 / 23.9, 0.3 31.3 / 23.6, 0.5 31.1 / 23.65, 0.7 31.25 / 23.7, 1.3 32.05
+/// / 24.9. The held-out file of `docs/accuracy.md` (four seeds, 10 / 40 answers): 1 17.1 /
+/// 14.4, 0.5 16.9 / 14.4.
+pub const CARRIED_POWER: f64 = 0.5;
+
 /// How likely a proposed bit with margin `d` is wrong (a fit to the benchmark's rates).
 pub fn wrong_chance(d: f64) -> f64 {
     0.5 / (1.0 + (d / DOUBT_SCALE).powi(3))
@@ -39,7 +50,8 @@ pub struct Doubtful {
     pub frame: usize,
     pub joint: usize,
     /// How likely the stretch is read wrong, times the depth it carries (twice the bone's
-    /// depth, summed over its frames, for every joint below it; skeleton units).
+    /// depth, summed over its frames; skeleton units) times the joints it carries to the power
+    /// [`CARRIED_POWER`].
     pub stake: f64,
 }
 
@@ -49,7 +61,10 @@ pub struct Doubtful {
 pub fn doubtful_bits(skel: &Skeleton, sol: &ShotSolution) -> Vec<Doubtful> {
     let nj = skel.len();
     let carried: Vec<f64> = (0..nj)
-        .map(|j| (0..nj).filter(|&k| skel.is_descendant(k, j)).count() as f64)
+        .map(|j| {
+            let n = (0..nj).filter(|&k| skel.is_descendant(k, j)).count();
+            (n as f64).powf(CARRIED_POWER)
+        })
         .collect();
     let mut out = Vec::new();
     for (j, &below) in carried.iter().enumerate() {
@@ -206,5 +221,47 @@ mod tests {
         };
         assert_eq!(most_doubtful(&skel, &sol(0.25)).map(|x| x.1), Some(chest));
         assert_ne!(most_doubtful(&skel, &sol(0.1)).map(|x| x.1), Some(chest));
+    }
+
+    #[test]
+    fn a_long_doubtful_stretch_of_an_arm_is_asked_before_a_short_one_of_the_chest() {
+        // The chest's segment (carrying 10 joints) a quarter of its length out of the plane for
+        // 20 frames, an upper arm (carrying 2) half its length out for 28: the arm's stretch
+        // holds 3.6 times the chest's depth, less than the 5 times the joints the chest
+        // carries, more than its square root.
+        let skel = load_skeleton("human").unwrap();
+        let nj = skel.len();
+        let chest = skel.index_of("Chest").unwrap();
+        let elbow = skel.index_of("LeftElbow").unwrap();
+        let rest = skel.rest_positions();
+        let n = 30;
+        let poses = (0..n)
+            .map(|_| {
+                let mut p = FramePose::absent(nj);
+                p.joints[0] = Some(rest[0]);
+                for j in 1..nj {
+                    let par = skel.joints[j].parent.unwrap();
+                    let k = if j == chest { 0.25 } else { 0.5 };
+                    let dz = DVec3::new(0.0, 0.0, k * skel.bone_length(j));
+                    p.joints[j] = Some(p.joints[par].unwrap() + dz);
+                }
+                p
+            })
+            .collect();
+        let mut doubt = vec![vec![f64::INFINITY; nj]; n];
+        for (f, row) in doubt.iter_mut().enumerate() {
+            if f < 20 {
+                row[chest] = 0.05;
+            }
+            if f < 28 {
+                row[elbow] = 0.05;
+            }
+        }
+        let sol = ShotSolution {
+            poses,
+            doubt,
+            ..Default::default()
+        };
+        assert_eq!(most_doubtful(&skel, &sol).map(|x| x.1), Some(elbow));
     }
 }
