@@ -129,6 +129,20 @@ mod tests {
     use crate::solve::FramePose;
     use glam::DVec3;
 
+    /// `n` frames of the same pose: every bone out of the picture plane toward the camera by
+    /// `out(j)` of its length.
+    fn poses_out(skel: &Skeleton, n: usize, out: impl Fn(usize) -> f64) -> Vec<FramePose> {
+        let rest = skel.rest_positions();
+        let mut p = FramePose::absent(skel.len());
+        p.joints[0] = Some(rest[0]);
+        for j in 1..skel.len() {
+            let par = skel.joints[j].parent.unwrap();
+            let dz = DVec3::new(0.0, 0.0, out(j) * skel.bone_length(j));
+            p.joints[j] = Some(p.joints[par].unwrap() + dz);
+        }
+        vec![p; n]
+    }
+
     #[test]
     fn the_long_doubtful_stretch_of_a_limb_is_asked_before_a_short_one_or_a_sure_one() {
         let skel = load_skeleton("human").unwrap();
@@ -137,20 +151,8 @@ mod tests {
         let knee = skel.index_of("LeftKnee").unwrap();
         let wrist = skel.index_of("LeftWrist").unwrap();
         let elbow = skel.index_of("LeftElbow").unwrap();
-        let rest = skel.rest_positions();
         // Every bone out of the plane by half its length.
-        let poses: Vec<FramePose> = (0..n)
-            .map(|_| {
-                let mut p = FramePose::absent(nj);
-                p.joints[0] = Some(rest[0]);
-                for j in 1..nj {
-                    let par = skel.joints[j].parent.unwrap();
-                    let r = skel.bone_length(j);
-                    p.joints[j] = Some(p.joints[par].unwrap() + DVec3::new(0.0, 0.0, 0.5 * r));
-                }
-                p
-            })
-            .collect();
+        let poses = poses_out(&skel, n, |_| 0.5);
         let mut doubt = vec![vec![f64::INFINITY; nj]; n];
         // A sure knee; a wrist doubtful for 3 frames; an elbow (carrying the wrist) for 20.
         for (f, row) in doubt.iter_mut().enumerate() {
@@ -194,21 +196,8 @@ mod tests {
         let skel = load_skeleton("human").unwrap();
         let nj = skel.len();
         let chest = skel.index_of("Chest").unwrap();
-        let rest = skel.rest_positions();
         let sol = |out: f64| {
-            let poses = (0..20)
-                .map(|_| {
-                    let mut p = FramePose::absent(nj);
-                    p.joints[0] = Some(rest[0]);
-                    for j in 1..nj {
-                        let par = skel.joints[j].parent.unwrap();
-                        let k = if j == chest { out } else { 0.5 };
-                        let dz = DVec3::new(0.0, 0.0, k * skel.bone_length(j));
-                        p.joints[j] = Some(p.joints[par].unwrap() + dz);
-                    }
-                    p
-                })
-                .collect();
+            let poses = poses_out(&skel, 20, |j| if j == chest { out } else { 0.5 });
             let mut doubt = vec![vec![5.0; nj]; 20];
             for row in &mut doubt {
                 row[chest] = 0.05;
@@ -233,21 +222,8 @@ mod tests {
         let nj = skel.len();
         let chest = skel.index_of("Chest").unwrap();
         let elbow = skel.index_of("LeftElbow").unwrap();
-        let rest = skel.rest_positions();
         let n = 30;
-        let poses = (0..n)
-            .map(|_| {
-                let mut p = FramePose::absent(nj);
-                p.joints[0] = Some(rest[0]);
-                for j in 1..nj {
-                    let par = skel.joints[j].parent.unwrap();
-                    let k = if j == chest { 0.25 } else { 0.5 };
-                    let dz = DVec3::new(0.0, 0.0, k * skel.bone_length(j));
-                    p.joints[j] = Some(p.joints[par].unwrap() + dz);
-                }
-                p
-            })
-            .collect();
+        let poses = poses_out(&skel, n, |j| if j == chest { 0.25 } else { 0.5 });
         let mut doubt = vec![vec![f64::INFINITY; nj]; n];
         for (f, row) in doubt.iter_mut().enumerate() {
             if f < 20 {
