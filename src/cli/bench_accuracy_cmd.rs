@@ -242,9 +242,7 @@ pub fn run_one(
     let nj = skel.len();
     let mut cost = vec![0.0; nj];
     let mut wrongs = vec![0usize; nj];
-    let carried: Vec<usize> = (0..nj)
-        .map(|j| (0..nj).filter(|&k| skel.is_descendant(k, j)).count())
-        .collect();
+    let carried: Vec<usize> = (0..nj).map(|j| skel.carried_by(j)).collect();
     for (f, (w, pose)) in worlds.iter().zip(&solved.solution.poses).enumerate() {
         let truth: Vec<DVec3> = w.iter().map(|&p| to_view(&view, p)).collect();
         for j in 1..nj {

@@ -235,6 +235,14 @@ impl Skeleton {
         false
     }
 
+    /// How many joints `joint` carries: itself and every joint below it (what a wrong depth of
+    /// the bone ending at it moves).
+    pub fn carried_by(&self, joint: usize) -> usize {
+        (0..self.joints.len())
+            .filter(|&k| self.is_descendant(k, joint))
+            .count()
+    }
+
     /// Depth-first order from the root, children in joint order.
     pub fn depth_first_order(&self) -> Vec<usize> {
         let mut out = Vec::with_capacity(self.joints.len());
@@ -495,6 +503,22 @@ mod tests {
         spec.iter()
             .map(|(n, p, o)| (n.to_string(), p.map(|s| s.to_string()), DVec3::from(*o)))
             .collect()
+    }
+
+    #[test]
+    fn a_joint_carries_itself_and_every_joint_below_it() {
+        let s = Skeleton::from_tree(
+            "t",
+            &tree(&[
+                ("a", None, [0.0; 3]),
+                ("b", Some("a"), [0.0, 1.0, 0.0]),
+                ("c", Some("b"), [1.0, 0.0, 0.0]),
+                ("d", Some("b"), [-1.0, 0.0, 0.0]),
+            ]),
+        )
+        .unwrap();
+        let n = |name: &str| s.carried_by(s.index_of(name).unwrap());
+        assert_eq!((n("a"), n("b"), n("c"), n("d")), (4, 3, 1, 1));
     }
 
     #[test]

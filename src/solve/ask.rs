@@ -61,10 +61,7 @@ pub struct Doubtful {
 pub fn doubtful_bits(skel: &Skeleton, sol: &ShotSolution) -> Vec<Doubtful> {
     let nj = skel.len();
     let carried: Vec<f64> = (0..nj)
-        .map(|j| {
-            let n = (0..nj).filter(|&k| skel.is_descendant(k, j)).count();
-            (n as f64).powf(CARRIED_POWER)
-        })
+        .map(|j| (skel.carried_by(j) as f64).powf(CARRIED_POWER))
         .collect();
     let mut out = Vec::new();
     for (j, &below) in carried.iter().enumerate() {
