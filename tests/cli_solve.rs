@@ -68,21 +68,15 @@ fn keypoints_on_standard_input_solve_as_from_the_file() {
     let from_file = celcap()
         .args(["solve", "sessions/example-keypoints.json"])
         .args(args)
-        .output()
-        .unwrap();
-    assert!(from_file.status.success());
+        .assert()
+        .success();
     let piped = celcap()
         .args(["solve", "-"])
         .args(args)
         .write_stdin(std::fs::read("sessions/example-keypoints.json").unwrap())
-        .output()
-        .unwrap();
-    assert!(
-        piped.status.success(),
-        "{}",
-        String::from_utf8_lossy(&piped.stderr)
-    );
-    assert_eq!(piped.stdout, from_file.stdout);
+        .assert()
+        .success();
+    assert_eq!(piped.get_output().stdout, from_file.get_output().stdout);
     celcap()
         .args(["solve", "-"])
         .args(args)
@@ -108,21 +102,16 @@ fn unclicked_joints_and_their_children_are_null() {
         .args(["solve"])
         .arg(&kp)
         .args(["--skeleton", "human"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        .assert()
+        .success();
+    let v: Value = serde_json::from_slice(&out.get_output().stdout).unwrap();
     let f0 = &v["frames"][0]["joints"];
     assert!(f0["Spine"].is_array());
     assert!(f0["Chest"].is_null() && f0["LeftHip"].is_null());
     // Chest is clicked in frame 1 but its parent Spine is not: both absent.
     let f1 = &v["frames"][1]["joints"];
     assert!(f1["Spine"].is_null() && f1["Chest"].is_null());
-    let text = String::from_utf8(out.stdout).unwrap();
+    let text = std::str::from_utf8(&out.get_output().stdout).unwrap();
     assert!(!text.contains("NaN") && !text.contains("inf"));
 }
 
