@@ -13,7 +13,7 @@ use super::scale::{estimate_scales, ScaleEstimate};
 use super::shot::{ShotInput, ShotSolution};
 use super::temporal::{
     root_track, shot_noise, smoothed_click, smoothed_noise, smoothed_track, smoothed_tracks,
-    solve_shot_with_tracks, TemporalParams, Tracks, SCALE_XY_GAIN,
+    solve_shot_with_tracks, Motion, TemporalParams, Tracks, SCALE_XY_GAIN,
 };
 use super::{FrameObs, Scales};
 use crate::skeleton::Skeleton;
@@ -352,10 +352,16 @@ fn smoothed(skeleton: &Skeleton, frames: &[FrameObs], noise_px: f64, xy_gain: f6
     let bound: Vec<OnceLock<Option<(f64, bool)>>> = (0..nj).map(|_| OnceLock::new()).collect();
     run_graph(&deps, frames.len() * nj >= 4000, |t| match pieces[t] {
         Piece::Track(j) => {
-            let _ = track[j].set(smoothed_track(frames, j, noise_px, xy_gain));
+            let _ = track[j].set(smoothed_track(frames, j, noise_px, xy_gain, Motion::Pose));
         }
         Piece::ScaleTrack(j) => {
-            let _ = scale_track[j].set(smoothed_track(frames, j, noise_px, SCALE_XY_GAIN));
+            let _ = scale_track[j].set(smoothed_track(
+                frames,
+                j,
+                noise_px,
+                SCALE_XY_GAIN,
+                Motion::Scale,
+            ));
         }
         Piece::Rest => {
             let lam: Vec<f64> = scale_track

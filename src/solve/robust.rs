@@ -11,7 +11,7 @@ use glam::DVec2;
 
 use super::scale::{choose_candidate, median, scale_candidates_from_triple};
 use super::smooth::smooth_pair;
-use super::temporal::{strength, variance_ratio};
+use super::temporal::{strength, variance_ratio, Motion};
 use super::{FrameObs, Scales};
 use crate::skeleton::Skeleton;
 
@@ -106,7 +106,7 @@ pub(crate) fn bone_bound(
         // is what biases the bound.
         let mut xs: Vec<f64> = (s..f).map(|k| drawn(k).unwrap().x).collect();
         let mut ys: Vec<f64> = (s..f).map(|k| drawn(k).unwrap().y).collect();
-        let lam = strength(&xs, &ys, nv, 1.0);
+        let lam = strength(&xs, &ys, nv, 1.0, Motion::Scale);
         if lam > 0.0 {
             smooth_pair(&mut xs, &mut ys, lam);
         }

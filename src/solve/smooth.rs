@@ -169,17 +169,23 @@ pub fn smooth_pair(xs: &mut [f64], ys: &mut [f64], lambda: f64) {
 
 /// Mean square of the second differences of a series.
 pub fn second_difference_power(y: &[f64]) -> f64 {
-    if y.len() < 3 {
+    second_difference_power_over(y, 1)
+}
+
+/// Mean square of the second differences over `lag` frames (`y[f] - 2 y[f + lag] + y[f + 2 lag]`)
+/// of a series; 0 when it is too short to have one (or `lag` is 0).
+pub fn second_difference_power_over(y: &[f64], lag: usize) -> f64 {
+    if lag == 0 || y.len() <= 2 * lag {
         return 0.0;
     }
-    let s: f64 = y
-        .windows(3)
-        .map(|w| {
-            let a = w[0] - 2.0 * w[1] + w[2];
+    let m = y.len() - 2 * lag;
+    let s: f64 = (0..m)
+        .map(|f| {
+            let a = y[f] - 2.0 * y[f + lag] + y[f + 2 * lag];
             a * a
         })
         .sum();
-    s / (y.len() - 2) as f64
+    s / m as f64
 }
 
 /// The fourth difference of five samples: annihilates cubics; on white noise of standard

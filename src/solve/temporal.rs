@@ -34,16 +34,20 @@ use super::prior::{
     HingeTurn, Outward, Trunk,
 };
 use super::shot::{finish, ShotInput, ShotSolution};
-use super::smooth::{estimate_noise, second_difference_power, smooth_pair};
+use super::smooth::{
+    estimate_noise, second_difference_power, second_difference_power_over, smooth_pair,
+};
 use super::Depth;
 use crate::skeleton::Skeleton;
 
-/// Default multiplier of the 2D smoothing strength of the solve, tuned on the accuracy benchmark
-/// for the near/far inference, which likes its drawings smoother than the pose does (upright
-/// views, 14 December, ten seeds, first-frame bits at 1 px: 0.6 65.5 mm, 1.0 65.9, 1.5 63.7,
-/// 2.0 64.3, 3.0 64.2; at 30 fps 69.3 with 1.0, 65.7 with 1.5; with every bit, three seeds:
-/// 0.6 13.12, 1.0 13.24, 1.5 13.39).
-pub const DEFAULT_XY_GAIN: f64 = 1.5;
+/// Default multiplier of the 2D smoothing strength of the solve. With the motion measured over
+/// one frame it was 1.5, tuned for the near/far inference, which liked its drawings smoother
+/// than the pose did (upright views, 14 December, ten seeds, first-frame bits at 1 px: 0.6 65.5
+/// mm, 1.0 65.9, 1.5 63.7, 2.0 64.3, 3.0 64.2; with every bit, three seeds: 0.6 13.12, 1.0 13.24,
+/// 1.5 13.39). Measured over two frames ([`motion_power`]; ten seeds, 1 px, first-frame bits /
+/// every bit): 0.4 37.8 / 12.4 mm, 0.5 37.2 / 12.35, 0.7 37.8 / 12.4, 1.0 38.4 / 12.4, 1.5
+/// 38.45 / 12.5; on the held-out file of `docs/accuracy.md` 0.5 32.1 mm, 0.6 32.9, 0.7 31.1.
+pub const DEFAULT_XY_GAIN: f64 = 0.6;
 /// The 2D smoothing strength the scale estimate works on (stronger smoothing lowers the
 /// drawn lengths' peaks, and the estimate with them: 3.8 % off at 2 px with 1.0, 1.3 % with 0.3).
 pub const SCALE_XY_GAIN: f64 = 0.3;
@@ -141,15 +145,51 @@ pub fn shot_noise(skeleton: &Skeleton, frames: &[super::FrameObs]) -> f64 {
     estimate_noise(series.iter().map(|s| s.as_slice())) / std::f64::consts::SQRT_2
 }
 
-/// Strength of the second-difference penalty for a 2D series with noise variance `noise_var`
-/// per coordinate: noise power over the motion's own second-difference power.
-pub(crate) fn strength(xs: &[f64], ys: &[f64], noise_var: f64, gain: f64) -> f64 {
-    strength_of(motion_power(xs, ys, noise_var), xs.len(), noise_var, gain)
+/// How a series' own motion is measured, for the strength of its smoothing.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Motion {
+    /// The pose's tracks and bones: [`motion_power`].
+    Pose,
+    /// The scale estimate's tracks and bounds: [`motion_power_one_frame`], on which the bound's
+    /// noise correction was tuned ([`SCALE_XY_GAIN`], [`super::robust`]). With the pose's
+    /// measure the worst scale error over ten seeds of the accuracy benchmark went from 0.94 %
+    /// to 1.8 % at 1 px (its tracks), and to 15 % at 2 px (its bounds as well).
+    Scale,
 }
 
-/// The second-difference power per coordinate of a 2D series' own motion: its series' less the
-/// noise's (white noise adds 6 `noise_var`), kept above a fiftieth of the noise variance.
+/// Strength of the second-difference penalty for a 2D series with noise variance `noise_var`
+/// per coordinate: noise power over the motion's own second-difference power.
+pub(crate) fn strength(xs: &[f64], ys: &[f64], noise_var: f64, gain: f64, motion: Motion) -> f64 {
+    let power = match motion {
+        Motion::Pose => motion_power(xs, ys, noise_var),
+        Motion::Scale => motion_power_one_frame(xs, ys, noise_var),
+    };
+    strength_of(power, xs.len(), noise_var, gain)
+}
+
+/// The second-difference power per coordinate of a 2D series' own motion, from second
+/// differences over two frames (`y[f] - 2 y[f + 2] + y[f + 4]`): on smooth motion these are 16
+/// times those over one frame, while white noise adds the same `6 noise_var` to both. Over one
+/// frame a slow track's motion is a small part of what is measured, the difference of two near
+/// numbers: a noise estimate a little high left nothing of it, and the strength went to its cap
+/// (the track smoothed flat). At 1 px on the accuracy benchmark (seed 1, every bit), assuming
+/// 1.2 px (`--smoothing 1.2`): 18.8 mm over one frame, 13.2 over two (12.7 and 12.3 assuming 1
+/// px). Ten seeds, default solve, against one frame (with `DEFAULT_XY_GAIN` 1.5 then): every bit
+/// 13.4 to 12.4 mm, first-frame bits 39.1 to 37.6, the scale estimated 41.8 to 39.8, 2 px every
+/// bit 21.2 to 18.75, first-frame bits 54.5 to 50.1. Choosing each series' strength by Stein's
+/// unbiased risk estimate instead (a search, some 60 solves a series: far too slow for a live
+/// solve) did no better (every bit 12.3 mm). Divided by 16, kept above a fiftieth of the noise
+/// variance; a series of under five frames is measured over one frame.
 pub(crate) fn motion_power(xs: &[f64], ys: &[f64], noise_var: f64) -> f64 {
+    if xs.len() < 5 {
+        return motion_power_one_frame(xs, ys, noise_var);
+    }
+    let raw = 0.5 * (second_difference_power_over(xs, 2) + second_difference_power_over(ys, 2));
+    ((raw - 6.0 * noise_var) / 16.0).max(0.02 * noise_var)
+}
+
+/// [`motion_power`] from second differences over one frame.
+pub(crate) fn motion_power_one_frame(xs: &[f64], ys: &[f64], noise_var: f64) -> f64 {
     let raw = 0.5 * (second_difference_power(xs) + second_difference_power(ys));
     (raw - 6.0 * noise_var).max(0.02 * noise_var)
 }
@@ -216,7 +256,7 @@ pub fn smoothed_tracks(
     }
     rel[0] = root_track(frames);
     let smooth_joint = |j: usize, track: &mut Vec<Option<DVec2>>| -> f64 {
-        let (t, lam) = smoothed_track(frames, j, noise_px, gain);
+        let (t, lam) = smoothed_track(frames, j, noise_px, gain, Motion::Pose);
         *track = t;
         lam
     };
@@ -258,6 +298,7 @@ pub(crate) fn smoothed_track(
     j: usize,
     noise_px: f64,
     gain: f64,
+    motion: Motion,
 ) -> (Vec<Option<DVec2>>, f64) {
     let nf = frames.len();
     let noise_var = 2.0 * noise_px * noise_px;
@@ -267,7 +308,7 @@ pub(crate) fn smoothed_track(
     for (s, e) in runs(nf, |f| at[f].is_some()) {
         let mut xs: Vec<f64> = at[s..e].iter().flatten().map(|p| p.x).collect();
         let mut ys: Vec<f64> = at[s..e].iter().flatten().map(|p| p.y).collect();
-        let lam = strength(&xs, &ys, noise_var, gain);
+        let lam = strength(&xs, &ys, noise_var, gain, motion);
         if lam > 0.0 {
             smooth_pair(&mut xs, &mut ys, lam);
         }
@@ -794,7 +835,7 @@ fn root_positions(input: &ShotInput, params: &TemporalParams, noise: f64) -> Vec
     for (s, e) in runs(nf, |f| click(&frames[f], 0).is_some()) {
         let mut xs: Vec<f64> = (s..e).map(|f| click(&frames[f], 0).unwrap().x).collect();
         let mut ys: Vec<f64> = (s..e).map(|f| click(&frames[f], 0).unwrap().y).collect();
-        let lam = strength(&xs, &ys, noise * noise, params.xy_gain);
+        let lam = strength(&xs, &ys, noise * noise, params.xy_gain, Motion::Pose);
         if lam > 0.0 {
             smooth_pair(&mut xs, &mut ys, lam);
         }
@@ -1390,6 +1431,48 @@ fn sibling_members(skel: &Skeleton, p: usize) -> Vec<usize> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_tracks_motion_is_measured_near_its_own_when_the_noise_is_overestimated() {
+        // A joint swinging 100 px at 24 fps (its second difference about 2 px), clicked with 1
+        // px of noise (a relative track: variance 2 per coordinate); the solve assuming 1.2 px.
+        let mut rng = crate::synth::Rng::new(5);
+        let n = 400;
+        let clean_x: Vec<f64> = (0..n).map(|i| 100.0 * (i as f64 * 0.15).sin()).collect();
+        let clean_y: Vec<f64> = (0..n).map(|i| 60.0 * (i as f64 * 0.12).cos()).collect();
+        let own = motion_power_one_frame(&clean_x, &clean_y, 1e-12);
+        let noisy = |c: &[f64], rng: &mut crate::synth::Rng| -> Vec<f64> {
+            c.iter().map(|v| v + 2f64.sqrt() * rng.gauss()).collect()
+        };
+        let xs = noisy(&clean_x, &mut rng);
+        let ys = noisy(&clean_y, &mut rng);
+        let high = 2.0 * 1.2 * 1.2;
+        // Over one frame the motion is lost in the noise: what is left is the floor, and the
+        // strength goes to its cap.
+        let one = motion_power_one_frame(&xs, &ys, high);
+        assert!(one < 0.1 * own, "{one} against {own}");
+        // Over two frames it stands clear of it.
+        let two = motion_power(&xs, &ys, high);
+        assert!((0.5 * own..2.0 * own).contains(&two), "{two} against {own}");
+    }
+
+    #[test]
+    fn the_motion_over_two_frames_is_measured_per_frame() {
+        // A parabola's second difference is the same at every frame: 2 a over one frame, 8 a
+        // over two; the measure divides by 16 what two frames give. Exact data: no noise.
+        let xs: Vec<f64> = (0..50).map(|i| 0.3 * (i * i) as f64).collect();
+        let ys = vec![0.0; 50];
+        let one = motion_power_one_frame(&xs, &ys, 1e-9);
+        let two = motion_power(&xs, &ys, 1e-9);
+        assert!((one - 0.5 * 0.36).abs() < 1e-6, "{one}");
+        assert!((two - one).abs() < 1e-6, "{two} against {one}");
+        // Too short for two frames' differences: over one.
+        let short = [0.0, 1.0, 4.0, 9.0];
+        assert_eq!(
+            motion_power(&short, &short, 1e-9),
+            motion_power_one_frame(&short, &short, 1e-9)
+        );
+    }
 
     #[test]
     fn priors_weigh_more_as_the_clicks_say_less() {
