@@ -173,10 +173,10 @@ pub(crate) fn strength(xs: &[f64], ys: &[f64], noise_var: f64, gain: f64, motion
 /// frame a slow track's motion is a small part of what is measured, the difference of two near
 /// numbers: a noise estimate a little high left nothing of it, and the strength went to its cap
 /// (the track smoothed flat). At 1 px on the accuracy benchmark (seed 1, every bit), assuming
-/// 1.2 px (`--smoothing 1.2`): 18.8 mm over one frame, 13.2 over two (12.7 and 12.3 assuming 1
-/// px). Ten seeds, default solve, against one frame (with `DEFAULT_XY_GAIN` 1.5 then): every bit
-/// 13.4 to 12.4 mm, first-frame bits 39.1 to 37.6, the scale estimated 41.8 to 39.8, 2 px every
-/// bit 21.2 to 18.75, first-frame bits 54.5 to 50.1. Choosing each series' strength by Stein's
+/// 1.2 px (`--smoothing 1.2`): 18.75 mm over one frame, 12.8 over two (12.7 and 12.2 assuming 1
+/// px). Ten seeds, default solve, against one frame (with [`DEFAULT_XY_GAIN`] 1.5 then): every
+/// bit 13.4 to 12.4 mm, first-frame bits 39.1 to 37.6, the scale estimated 41.8 to 39.8, 2 px
+/// every bit 21.2 to 18.75, first-frame bits 54.5 to 50.1. Choosing each series' strength by Stein's
 /// unbiased risk estimate instead (a search, some 60 solves a series: far too slow for a live
 /// solve) did no better (every bit 12.3 mm). Divided by 16, kept above a fiftieth of the noise
 /// variance; a series of under five frames is measured over one frame.
