@@ -381,3 +381,38 @@ fn the_accuracy_benchmark_leaves_clicks_out() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--drop"));
 }
+
+/// Drawings held for two frames (`bench-accuracy --hold 2`, animation on twos, every frame
+/// clicked on its own): the default solve keeps the steps between drawings rather than
+/// smoothing them as noise (zombie, 1 px, every bit: 15.2 mm against 24.1 for the per-frame
+/// answer; 18.1 when a track's motion was measured over two frames only, blind to the steps). A
+/// hold of 0 frames is a clear message.
+#[test]
+fn the_accuracy_benchmark_holds_drawings_on_twos() {
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "--noise",
+            "1",
+            "--bits",
+            "all",
+            "--scale",
+            "given",
+            "--hold",
+            "2",
+            "tests/data/zombie.bvh",
+        ];
+        args.extend_from_slice(extra);
+        bench_accuracy(&args)
+    };
+    let (default, paper) = (
+        bench_mean(&run(&[])),
+        bench_mean(&run(&["--smoothing", "0"])),
+    );
+    assert!(
+        default < 0.7 * paper,
+        "on twos {default} mm, per-frame answer {paper} mm"
+    );
+    let bad = bench_accuracy(&["--hold", "0", "tests/data/zombie.bvh"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--hold"));
+}

@@ -75,6 +75,11 @@ pub struct BenchAccuracyArgs {
     /// below it, in that frame, and the errors are over the joints it gives
     #[arg(long, default_value_t = 0.0)]
     pub drop: f64,
+    /// Each drawing held for this many frames, as cartoon animation on twos or threes: the
+    /// motion resampled to `fps / hold` and each of its poses shown `hold` times at `fps`, each
+    /// frame clicked on its own
+    #[arg(long, default_value_t = 1)]
+    pub hold: usize,
 }
 
 /// A motion resampled to `fps`: channel values interpolated linearly (angles the short way).
@@ -300,6 +305,9 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
     if !(a.fps.is_finite() && a.fps > 0.0) {
         return Err(InputError::new("--fps must be positive").into());
     }
+    if a.hold == 0 {
+        return Err(InputError::new("--hold must be a whole number of frames above 0").into());
+    }
     if !(0.0..=1.0).contains(&a.drop) {
         return Err(InputError::new("--drop must be a chance from 0 to 1").into());
     }
@@ -317,7 +325,10 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("bvh");
         let data = bvh::parse(&src, stem).map_err(|e| e.in_file(path))?;
         // Stood upright: the views turn the figure about its vertical axis.
-        let mut worlds = resample(&data, a.fps);
+        let mut worlds: Vec<Vec<DVec3>> = resample(&data, a.fps / a.hold as f64)
+            .into_iter()
+            .flat_map(|w| std::iter::repeat_n(w, a.hold))
+            .collect();
         if !a.keep_axes {
             stand_upright(&mut worlds);
         }

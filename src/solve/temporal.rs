@@ -175,18 +175,41 @@ pub(crate) fn strength(xs: &[f64], ys: &[f64], noise_var: f64, gain: f64, motion
 /// (the track smoothed flat). At 1 px on the accuracy benchmark (seed 1, every bit), assuming
 /// 1.2 px (`--smoothing 1.2`): 18.75 mm over one frame, 12.8 over two (12.7 and 12.2 assuming 1
 /// px). Ten seeds, default solve, against one frame (with [`DEFAULT_XY_GAIN`] 1.5 then): every
-/// bit 13.4 to 12.4 mm, first-frame bits 39.1 to 37.6, the scale estimated 41.8 to 39.8, 2 px
-/// every bit 21.2 to 18.75, first-frame bits 54.5 to 50.1. Choosing each series' strength by Stein's
-/// unbiased risk estimate instead (a search, some 60 solves a series: far too slow for a live
-/// solve) did no better (every bit 12.3 mm). Divided by 16, kept above a fiftieth of the noise
-/// variance; a series of under five frames is measured over one frame.
+/// bit 13.4 to 12.4 mm, first-frame bits 39.1 to 37.4, the scale estimated 41.8 to 39.6, 2 px
+/// every bit 21.2 to 18.8, first-frame bits 54.5 to 50.2. Choosing each series' strength by
+/// Stein's unbiased risk estimate instead (a search, some 60 solves a series: far too slow for a
+/// live solve) did no better (every bit 12.3 mm). Divided by 16, kept above a fiftieth of the
+/// noise variance; a series of under five frames is measured over one frame.
+///
+/// But two frames are blind to a drawing held for two (animation on twos): the steps between
+/// drawings are motion one frame sees and two frames do not, and smoothed as noise they blur
+/// the timing. So where one frame measures more motion than two, by more than three standard
+/// errors of its own noise ([`ONE_FRAME_SIGMAS`]), its measure is taken. Six seeds, every bit /
+/// first-frame bits (`bench-accuracy --hold N`): on ones 12.4 / 37.7 mm with two frames alone,
+/// 12.45 / 37.8 with this; on twos 19.2 / 50.2 and 16.0 / 45.6 (over one frame 16.7 / 45.1); on
+/// threes 18.6 / 45.0 and 16.7 / 50.0 (17.4 / 47.1). Taking the larger of the two whatever their
+/// noise: on ones 12.7 / 38.2.
 pub(crate) fn motion_power(xs: &[f64], ys: &[f64], noise_var: f64) -> f64 {
+    let one = motion_power_one_frame(xs, ys, noise_var);
     if xs.len() < 5 {
-        return motion_power_one_frame(xs, ys, noise_var);
+        return one;
     }
     let raw = 0.5 * (second_difference_power_over(xs, 2) + second_difference_power_over(ys, 2));
-    ((raw - 6.0 * noise_var) / 16.0).max(0.02 * noise_var)
+    let two = ((raw - 6.0 * noise_var) / 16.0).max(0.02 * noise_var);
+    // The one-frame measure's mean of squared second differences of white noise (variance
+    // 6 noise_var each, neighbours correlated -2/3 and 1/6: 1.94 times the independent
+    // variance), over x and y.
+    let se = 6.0 * noise_var * (1.94 / (xs.len() - 2) as f64).sqrt();
+    if one - two > ONE_FRAME_SIGMAS * se {
+        one
+    } else {
+        two
+    }
 }
+
+/// How many standard errors of its noise the one-frame measure must exceed the two-frame one
+/// by for [`motion_power`] to take it.
+pub const ONE_FRAME_SIGMAS: f64 = 3.0;
 
 /// [`motion_power`] from second differences over one frame.
 pub(crate) fn motion_power_one_frame(xs: &[f64], ys: &[f64], noise_var: f64) -> f64 {
@@ -1454,6 +1477,35 @@ mod tests {
         // Over two frames it stands clear of it.
         let two = motion_power(&xs, &ys, high);
         assert!((0.5 * own..2.0 * own).contains(&two), "{two} against {own}");
+    }
+
+    #[test]
+    fn a_track_drawn_on_twos_is_measured_by_its_steps() {
+        // The swing of the test above, each drawing held for two frames and every frame clicked
+        // on its own (1 px): two frames see a smooth motion, one frame the steps between
+        // drawings, which smoothing them as noise would blur.
+        let mut rng = crate::synth::Rng::new(6);
+        let n = 400;
+        let step = |i: usize, a: f64, w: f64| a * ((i / 2 * 2) as f64 * w).sin();
+        let xs: Vec<f64> = (0..n)
+            .map(|i| step(i, 100.0, 0.15) + 2f64.sqrt() * rng.gauss())
+            .collect();
+        let ys: Vec<f64> = (0..n)
+            .map(|i| step(i, 60.0, 0.12) + 2f64.sqrt() * rng.gauss())
+            .collect();
+        let one = motion_power_one_frame(&xs, &ys, 2.0);
+        assert_eq!(motion_power(&xs, &ys, 2.0), one);
+        // The same motion on ones: two frames' measure is kept.
+        let ones: Vec<f64> = (0..n).map(|i| 100.0 * (i as f64 * 0.15).sin()).collect();
+        let zeros = vec![0.0; n];
+        let noisy = |c: &[f64], rng: &mut crate::synth::Rng| -> Vec<f64> {
+            c.iter().map(|v| v + 2f64.sqrt() * rng.gauss()).collect()
+        };
+        let (xs, ys) = (noisy(&ones, &mut rng), noisy(&zeros, &mut rng));
+        assert_ne!(
+            motion_power(&xs, &ys, 2.0),
+            motion_power_one_frame(&xs, &ys, 2.0)
+        );
     }
 
     #[test]
