@@ -175,7 +175,7 @@ pub(crate) fn strength(xs: &[f64], ys: &[f64], noise_var: f64, gain: f64, motion
 /// (the track smoothed flat). At 1 px on the accuracy benchmark (seed 1, every bit), assuming
 /// 1.2 px (`--smoothing 1.2`): 18.75 mm over one frame, 12.8 over two (12.7 and 12.2 assuming 1
 /// px). Ten seeds, default solve, against one frame (with [`DEFAULT_XY_GAIN`] 1.5 then): every
-/// bit 13.4 to 12.4 mm, first-frame bits 39.1 to 37.4, the scale estimated 41.8 to 39.6, 2 px
+/// bit 13.4 to 12.4 mm, first-frame bits 39.1 to 37.45, the scale estimated 41.8 to 39.8, 2 px
 /// every bit 21.2 to 18.8, first-frame bits 54.5 to 50.2. Choosing each series' strength by
 /// Stein's unbiased risk estimate instead (a search, some 60 solves a series: far too slow for a
 /// live solve) did no better (every bit 12.3 mm). Divided by 16, kept above a fiftieth of the
@@ -1455,6 +1455,14 @@ fn sibling_members(skel: &Skeleton, p: usize) -> Vec<usize> {
 mod tests {
     use super::*;
 
+    /// A root-relative track clicked with 1 px of noise (variance 2 per coordinate).
+    fn clicked(track: &[f64], rng: &mut crate::synth::Rng) -> Vec<f64> {
+        track
+            .iter()
+            .map(|v| v + 2f64.sqrt() * rng.gauss())
+            .collect()
+    }
+
     #[test]
     fn a_tracks_motion_is_measured_near_its_own_when_the_noise_is_overestimated() {
         // A joint swinging 100 px at 24 fps (its second difference about 2 px), clicked with 1
@@ -1464,11 +1472,8 @@ mod tests {
         let clean_x: Vec<f64> = (0..n).map(|i| 100.0 * (i as f64 * 0.15).sin()).collect();
         let clean_y: Vec<f64> = (0..n).map(|i| 60.0 * (i as f64 * 0.12).cos()).collect();
         let own = motion_power_one_frame(&clean_x, &clean_y, 1e-12);
-        let noisy = |c: &[f64], rng: &mut crate::synth::Rng| -> Vec<f64> {
-            c.iter().map(|v| v + 2f64.sqrt() * rng.gauss()).collect()
-        };
-        let xs = noisy(&clean_x, &mut rng);
-        let ys = noisy(&clean_y, &mut rng);
+        let xs = clicked(&clean_x, &mut rng);
+        let ys = clicked(&clean_y, &mut rng);
         let high = 2.0 * 1.2 * 1.2;
         // Over one frame the motion is lost in the noise: what is left is the floor, and the
         // strength goes to its cap.
@@ -1486,22 +1491,18 @@ mod tests {
         // drawings, which smoothing them as noise would blur.
         let mut rng = crate::synth::Rng::new(6);
         let n = 400;
-        let step = |i: usize, a: f64, w: f64| a * ((i / 2 * 2) as f64 * w).sin();
-        let xs: Vec<f64> = (0..n)
-            .map(|i| step(i, 100.0, 0.15) + 2f64.sqrt() * rng.gauss())
-            .collect();
-        let ys: Vec<f64> = (0..n)
-            .map(|i| step(i, 60.0, 0.12) + 2f64.sqrt() * rng.gauss())
-            .collect();
+        let swing = |a: f64, w: f64, hold: usize| -> Vec<f64> {
+            (0..n)
+                .map(|i| a * ((i / hold * hold) as f64 * w).sin())
+                .collect()
+        };
+        let xs = clicked(&swing(100.0, 0.15, 2), &mut rng);
+        let ys = clicked(&swing(60.0, 0.12, 2), &mut rng);
         let one = motion_power_one_frame(&xs, &ys, 2.0);
         assert_eq!(motion_power(&xs, &ys, 2.0), one);
         // The same motion on ones: two frames' measure is kept.
-        let ones: Vec<f64> = (0..n).map(|i| 100.0 * (i as f64 * 0.15).sin()).collect();
-        let zeros = vec![0.0; n];
-        let noisy = |c: &[f64], rng: &mut crate::synth::Rng| -> Vec<f64> {
-            c.iter().map(|v| v + 2f64.sqrt() * rng.gauss()).collect()
-        };
-        let (xs, ys) = (noisy(&ones, &mut rng), noisy(&zeros, &mut rng));
+        let xs = clicked(&swing(100.0, 0.15, 1), &mut rng);
+        let ys = clicked(&vec![0.0; n], &mut rng);
         assert_ne!(
             motion_power(&xs, &ys, 2.0),
             motion_power_one_frame(&xs, &ys, 2.0)
