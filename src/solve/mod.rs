@@ -13,6 +13,7 @@
 
 pub mod ask;
 pub mod camera;
+pub mod contact;
 pub mod depth_fit;
 pub mod frame;
 pub mod infer;

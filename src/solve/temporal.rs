@@ -573,7 +573,32 @@ pub fn solve_shot_with_tracks(
             let _ = root.set(root_positions(input, params, noise));
         }
     });
-    let outs: Vec<Option<BoneOut>> = outs.into_iter().map(OnceLock::into_inner).collect();
+    let mut outs: Vec<Option<BoneOut>> = outs.into_iter().map(OnceLock::into_inner).collect();
+    if let Some(flips) = held_contact_flips(
+        input,
+        tracks,
+        &outs,
+        &group_of,
+        (&hinges, &body, gain),
+        noise,
+        span_px,
+    ) {
+        for fl in flips {
+            let Some(o) = outs[fl.joint].as_mut() else {
+                continue;
+            };
+            for f in fl.start..fl.end {
+                if let Some(b) = o.bone[f].as_mut() {
+                    b.z = -b.z;
+                }
+                o.bits[f] = o.bits[f].map(Depth::flipped);
+                // The inference chose the other side here: as unsure as it gets.
+                if let Some(m) = o.margin.get_mut(f) {
+                    *m = 0.0;
+                }
+            }
+        }
+    }
     let root = root.into_inner().unwrap_or_default();
     let mut clamped: Vec<Vec<Clamp>> = vec![Vec::new(); nf];
     for o in outs.iter().flatten() {
@@ -632,6 +657,132 @@ pub fn solve_shot_with_tracks(
     sol.doubt = doubt;
     sol
 }
+
+/// The stretches of bones on the chains between contacts to read the other way
+/// ([`super::contact`]); `None` where there is nothing to do (no two contacts, no noise, no
+/// known figure size).
+fn held_contact_flips(
+    input: &ShotInput,
+    tracks: &Tracks,
+    outs: &[Option<BoneOut>],
+    group_of: &[Option<usize>],
+    (hinges, body, gain): (&[Hinge], &BodyFrames, f64),
+    noise: f64,
+    span_px: f64,
+) -> Option<Vec<super::contact::Flip>> {
+    let skel = input.skeleton;
+    let nf = input.frames.len();
+    if skel.contacts.len() < 2
+        || noise.is_nan()
+        || noise <= 0.0
+        || !span_px.is_finite()
+        || span_px <= 0.0
+    {
+        return None;
+    }
+    let z: Vec<Vec<Option<f64>>> = outs
+        .iter()
+        .map(|o| match o {
+            Some(o) => o.bone.iter().map(|b| b.map(|v| v.z)).collect(),
+            None => vec![None; nf],
+        })
+        .collect();
+    // A bone a rigid group turns with its siblings is not turned alone, nor a bit the user set.
+    let free: Vec<Vec<bool>> = (0..skel.len())
+        .map(|j| {
+            (0..nf)
+                .map(|f| {
+                    group_of[j].is_none()
+                        && input.frames[f].depth.get(j).copied().flatten().is_none()
+                })
+                .collect()
+        })
+        .collect();
+    // The depth between the contacts is a sum of bones' depths, each some HELD_NOISE of the
+    // figure's span per pixel of click noise off.
+    let sd = HELD_NOISE * skel.rest_span() * noise * 500.0 / span_px;
+    // What turning bone j over s..e does to the hinge priors it takes part in, weighed as in the
+    // inference: a thigh turned alone may leave its knee bent sideways or forward.
+    let prior = |j: usize, s: usize, e: usize, z: &[Vec<Option<f64>>]| -> f64 {
+        let mut d = 0.0;
+        for h in hinges.iter().filter(|h| h.lower == j || h.joint == j) {
+            let Some(rots) = body.first_of(&h.frames) else {
+                continue;
+            };
+            let rl = skel.bone_length(h.lower);
+            for f in s..e {
+                let vu = outs[h.joint].as_ref().and_then(|o| o.bone[f]);
+                let vl = outs[h.lower].as_ref().and_then(|o| o.bone[f]);
+                let (Some(vu), Some(vl), Some(zu), Some(zl), Some(rot)) =
+                    (vu, vl, z[h.joint][f], z[h.lower][f], rots[f])
+                else {
+                    continue;
+                };
+                let turn = HingeTurn::new(skel, h, rot);
+                let cost = |zu: f64, zl: f64| {
+                    let up = DVec3::new(vu.x, vu.y, zu);
+                    let u = up.normalize_or_zero();
+                    let c = fold_costs(
+                        h,
+                        vl.truncate(),
+                        zl.abs(),
+                        up,
+                        turn.side_for(u),
+                        turn.swing_cos(u),
+                    );
+                    if zl >= 0.0 {
+                        c[0]
+                    } else {
+                        c[1]
+                    }
+                };
+                let (zu2, zl2) = if h.joint == j { (-zu, zl) } else { (zu, -zl) };
+                d += gain * rl * rl * (cost(zu2, zl2) - cost(zu, zl));
+            }
+        }
+        d
+    };
+    let flips = super::contact::held_flips(
+        skel,
+        &super::contact::HeldInput {
+            rel: &tracks.rel,
+            z: &z,
+            free: &free,
+            still_px: HELD_STILL * span_px,
+            min_frames: HELD_MIN_FRAMES,
+            need_per_frame: HELD_GAIN * sd * sd,
+            prior: &prior,
+        },
+    );
+    Some(flips)
+}
+
+/// How far the drawn vector between two contacts may be from its mean over a stretch, as a share
+/// of the figure's rest span on screen, for them to count as held ([`super::contact`]): 5 px on
+/// a 500 px figure (a foot at rest in the motion capture moves under 0.003 of the span a frame;
+/// the click noise left in the smoothed tracks adds the rest). Accuracy benchmark, 1 px,
+/// first-frame bits (ten seeds / the held-out motion of `docs/accuracy.md`, sixteen seeds), with
+/// the hinge priors in the decision: 0.008 37.09 / 27.1 mm, 0.01 37.06 / 26.1 (without the cue
+/// 37.45 / 32.65). A bound on each step instead of on the distance to the mean let a straight
+/// leg swung out sideways, seen from the side, count as held (its foot's drawing hardly moves
+/// while its depth does).
+pub const HELD_STILL: f64 = 0.01;
+
+/// Fewest frames a held stretch of two contacts lasts (4, 6 or 10 alike: 37.3 mm, 26.2 on the
+/// held-out motion, before the hinge priors were weighed).
+pub const HELD_MIN_FRAMES: usize = 6;
+
+/// The noise of the depth between two contacts, as a share of the figure's span per pixel of
+/// click noise on a 500 px figure (some 17 mm at 1 px: several bones' depths, each off by some
+/// 5-10 mm).
+pub const HELD_NOISE: f64 = 0.01;
+
+/// How much a flip must steady the held depth, per frame it turns, in squared [`HELD_NOISE`]
+/// (before the hinge priors were weighed: 1 37.3 / 26.6 mm, 2 37.33 / 26.2, 4 37.3 / 26.35).
+/// Weighing each stretch's flip against the log-odds of the inference's reading there (its
+/// margin's [`super::ask::wrong_chance`]) in place of this and the priors did worse (37.3-39.0
+/// mm, 30 fps 38.8-42.6).
+pub const HELD_GAIN: f64 = 2.0;
 
 /// Per frame and joint, how sure the inference is of a proposed bit ([`ShotSolution::doubt`]):
 /// the bone's own margin, or where its sibling group told its side, the group's.
