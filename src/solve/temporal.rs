@@ -15,7 +15,9 @@
 //!    ([`sibling_hints`]);
 //! 4. the signed depth is smoothed too, each frame weighted by how well the drawing fixes it
 //!    (a bone nearly parallel to the picture has an ill-defined depth: its neighbours decide);
-//! 5. the 3D vector is scaled back to the bone's length.
+//! 5. the 3D vector is scaled back to the bone's length;
+//! 6. where the drawn vector between two contacts (the feet) is held, a leg bone's stretch read
+//!    on the side that lets the depth between them wander is turned ([`super::contact`]).
 //!
 //! Strength 0 (no noise) is the paper's per-frame answer with the inferred bits
 //! ([`super::solve_frame`]).
