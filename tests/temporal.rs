@@ -658,3 +658,60 @@ fn a_leg_raised_forward_is_not_read_swung_back() {
         assert!(wrong.is_empty(), "yaw {yaw}: wrong in frames {wrong:?}");
     }
 }
+
+/// The human plugin crouching on both feet planted: the hips go down by up to 0.3 and up again
+/// over three seconds, the knees forward, the ankles and toes where they stand.
+fn crouch(n: usize) -> (Skeleton, Vec<Vec<DVec3>>) {
+    let skel = celcap::skeleton::registry::load_skeleton("human").unwrap();
+    let rest = skel.rest_positions();
+    let ix = |name: &str| skel.index_of(name).unwrap();
+    let worlds = (0..n)
+        .map(|f| {
+            let t = f as f64 / (n - 1) as f64;
+            let down = DVec3::new(0.0, -0.15 * (1.0 - (std::f64::consts::TAU * t).cos()), 0.0);
+            let mut w: Vec<DVec3> = rest.iter().map(|&p| p + down).collect();
+            for side in ["Left", "Right"] {
+                let (hip, knee) = (ix(&format!("{side}Hip")), ix(&format!("{side}Knee")));
+                let (ankle, toe) = (ix(&format!("{side}Ankle")), ix(&format!("{side}Toe")));
+                let (l1, l2) = (skel.bone_length(knee), skel.bone_length(ankle));
+                w[ankle] = rest[ankle];
+                w[toe] = rest[toe];
+                // The knee forward (+z) of the line from the hip down to the ankle.
+                let d = (w[ankle] - w[hip]).length();
+                let cos = ((l1 * l1 + d * d - l2 * l2) / (2.0 * l1 * d)).clamp(-1.0, 1.0);
+                let (s, c) = (cos.acos().sin(), cos);
+                let down = (w[ankle] - w[hip]) / d;
+                w[knee] = w[hip] + l1 * (c * down + s * DVec3::Z);
+            }
+            w
+        })
+        .collect();
+    (skel, worlds)
+}
+
+/// Both feet planted, the figure seen from a third of the way round at 1 px with the first
+/// frame's bits: the depth between the two toes stays put (a leg read mirrored moves it), and
+/// so the legs are read right.
+#[test]
+fn feet_planted_through_a_crouch_keep_their_depth_apart() {
+    let n = 72;
+    let (skel, worlds) = crouch(n);
+    let (lt, rt) = (
+        skel.index_of("LeftToe").unwrap(),
+        skel.index_of("RightToe").unwrap(),
+    );
+    let mut worst: f64 = 0.0;
+    for yaw in [30.0, 60.0, 120.0, 150.0] {
+        let view = human_view(yaw);
+        for seed in 1..=4 {
+            let (_, solved) = solve_from_first_bits(&skel, &worlds, &view, 1.0, seed);
+            let truth = to_view(&view, worlds[0][lt]).z - to_view(&view, worlds[0][rt]).z;
+            for pose in &solved.solution.poses {
+                if let (Some(a), Some(b)) = (pose.joints[lt], pose.joints[rt]) {
+                    worst = worst.max(((a.z - b.z) - truth).abs());
+                }
+            }
+        }
+    }
+    assert!(worst < 0.1, "the toes' depth apart off by up to {worst}");
+}

@@ -163,9 +163,12 @@ fn held_stretches(
 }
 
 /// The stretches to read on their other side, the flip that steadies the held depths most first,
-/// while one steadies them by more than [`HeldInput::need_per_frame`] per frame it turns. Only
-/// whole one-sided stretches of a bone (between the frames where it changes side) are turned, and
-/// only those free over all their frames: a stretch that holds a bit the user set stays.
+/// while one steadies them by more than [`HeldInput::need_per_frame`] per frame it turns plus
+/// what it costs the priors. Whole one-sided stretches of a bone (between the frames where it
+/// changes side) are turned; of a stretch holding a bit the user set, only its part after the
+/// last such frame, from the frame where the bone is nearest the picture plane (a crossing the
+/// reading missed: a shin upright in the first frame, whose bit the user gave, tilting the
+/// other way as the figure crouches).
 pub fn held_flips(skel: &Skeleton, input: &HeldInput) -> Vec<Flip> {
     let nf = input.z.first().map_or(0, Vec::len);
     let mut z: Vec<Vec<Option<f64>>> = input.z.to_vec();
@@ -217,13 +220,24 @@ pub fn held_flips(skel: &Skeleton, input: &HeldInput) -> Vec<Flip> {
                 while f < nf && side(f) == Some(s0) {
                     f += 1;
                 }
+                // A stretch holding the user's bit: its part after the last such frame, from
+                // where the bone is nearest the picture plane (a crossing the reading missed).
+                let from = match (start..f).rev().find(|&k| !input.free[j][k]) {
+                    None => Some(start),
+                    Some(last) if last + 1 < f => (last + 1..f).min_by(|&a, &b| {
+                        let za = z[j][a].unwrap_or(0.0).abs();
+                        za.total_cmp(&z[j][b].unwrap_or(0.0).abs())
+                    }),
+                    Some(_) => None,
+                };
+                let Some(start) = from else { continue };
                 let c = Flip {
                     joint: j,
                     start,
                     end: f,
                 };
                 let meets = pair.held.iter().any(|h| h.start < f && start < h.end);
-                if meets && (start..f).all(|k| input.free[j][k]) && !cands.contains(&c) {
+                if meets && !cands.contains(&c) {
                     cands.push(c);
                 }
             }
@@ -437,10 +451,16 @@ mod tests {
             *p = p.map(|v| v + DVec2::new(4.0 * f as f64, 0.0));
         }
         assert!(held_flips(&s, &input(&moving, &z, &free, &free_prior)).is_empty());
-        // Nor a stretch that holds a bit the user set.
+        // A stretch holding a bit the user set is turned, if at all, only after it, from where
+        // the bone is nearest the picture plane.
         let mut fixed = free.clone();
         fixed[lf][12] = false;
-        assert!(held_flips(&s, &input(&rel, &z, &fixed, &free_prior)).is_empty());
+        let nearest = (13..25)
+            .min_by(|&a, &b| z[lf][a].unwrap().abs().total_cmp(&z[lf][b].unwrap().abs()))
+            .unwrap();
+        for f in held_flips(&s, &input(&rel, &z, &fixed, &free_prior)) {
+            assert!(f.joint != lf || (f.start, f.end) == (nearest, 25), "{f:?}");
+        }
         // Nor where the priors pay more for the flip than the contacts gain (a knee bent the
         // wrong way).
         let dear = |_: usize, _: usize, _: usize, _: &[Vec<Option<f64>>]| 1e3;
