@@ -6,7 +6,8 @@
 //!
 //! [`held_flips`] finds, per pair of contacts, the stretches of frames where the drawn vector
 //! between them is held, and then, greedily, the bones' one-sided stretches whose flip steadies
-//! the depth between the contacts over those frames by more than the noise would.
+//! the depth between the contacts over those frames by more than the noise would and by more
+//! than the flip costs the pose priors (a knee's hinge, in the solve).
 
 use glam::DVec2;
 
