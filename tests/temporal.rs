@@ -689,9 +689,10 @@ fn crouch(n: usize) -> (Skeleton, Vec<Vec<DVec3>>) {
     (skel, worlds)
 }
 
-/// Both feet planted, the figure seen from a third of the way round at 1 px with the first
-/// frame's bits: the depth between the two toes stays put (a leg read mirrored moves it), and
-/// so the legs are read right.
+/// Both feet planted, the figure seen from four oblique sides (its legs bending out of the
+/// picture plane) at 1 px with the first frame's bits: the depth between the two toes stays put
+/// within 0.1 of a unit (a leg read mirrored moves it; without held contacts 6 of the 16 shots
+/// are off by 0.3-0.6).
 #[test]
 fn feet_planted_through_a_crouch_keep_their_depth_apart() {
     let n = 72;
