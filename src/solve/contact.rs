@@ -94,8 +94,8 @@ pub fn contact_pairs(skel: &Skeleton) -> Vec<(usize, usize)> {
     out
 }
 
-/// One pair of contacts: the path between them, the depth between them per frame (0 outside
-/// the held stretches), and per held stretch its frames and running sums.
+/// One pair of contacts: the path between them, the depth between them per frame (kept only
+/// over the held stretches), and per held stretch its frames and running sums.
 struct Pair {
     path: Vec<(usize, f64)>,
     depth: Vec<f64>,
@@ -175,38 +175,36 @@ pub fn held_flips(skel: &Skeleton, input: &HeldInput) -> Vec<Flip> {
     let mut z: Vec<Vec<Option<f64>>> = input.z.to_vec();
     let mut pairs: Vec<Pair> = Vec::new();
     for (a, b) in contact_pairs(skel) {
-        {
-            let path = path(skel, a, b);
-            let held = held_stretches(input, a, b, &path);
-            if held.is_empty() {
-                continue;
-            }
-            let mut depth = vec![0.0; nf];
-            let held = held
-                .into_iter()
-                .map(|(start, end)| {
-                    let (mut sum, mut sum_sq) = (0.0, 0.0);
-                    for (f, d) in depth.iter_mut().enumerate().take(end).skip(start) {
-                        *d = path.iter().map(|&(j, s)| s * z[j][f].unwrap_or(0.0)).sum();
-                        sum += *d;
-                        sum_sq += *d * *d;
-                    }
-                    Held {
-                        start,
-                        end,
-                        sum,
-                        sum_sq,
-                    }
-                })
-                .collect();
-            pairs.push(Pair { path, depth, held });
+        let path = path(skel, a, b);
+        let held = held_stretches(input, a, b, &path);
+        if held.is_empty() {
+            continue;
         }
+        let mut depth = vec![0.0; nf];
+        let held = held
+            .into_iter()
+            .map(|(start, end)| {
+                let (mut sum, mut sum_sq) = (0.0, 0.0);
+                for (f, d) in depth.iter_mut().enumerate().take(end).skip(start) {
+                    *d = path.iter().map(|&(j, s)| s * z[j][f].unwrap_or(0.0)).sum();
+                    sum += *d;
+                    sum_sq += *d * *d;
+                }
+                Held {
+                    start,
+                    end,
+                    sum,
+                    sum_sq,
+                }
+            })
+            .collect();
+        pairs.push(Pair { path, depth, held });
     }
     if pairs.is_empty() {
         return Vec::new();
     }
-    // The candidates: each path bone's one-sided stretches that meet a held stretch, free over
-    // all their frames.
+    // The candidates: each path bone's one-sided stretches that meet a held stretch (of one
+    // holding a user's bit, the part after it).
     let mut cands: Vec<Flip> = Vec::new();
     for pair in &pairs {
         for &(j, _) in &pair.path {
@@ -246,6 +244,7 @@ pub fn held_flips(skel: &Skeleton, input: &HeldInput) -> Vec<Flip> {
     }
     // What turning a candidate does to the spread of every held stretch it meets (its gain), and
     // the change of the running sums.
+    // (The changes are collected only when the flip is applied: no allocation while weighing.)
     let effect = |pairs: &[Pair],
                   z: &[Vec<Option<f64>>],
                   c: &Flip,

@@ -576,7 +576,7 @@ pub fn solve_shot_with_tracks(
         }
     });
     let mut outs: Vec<Option<BoneOut>> = outs.into_iter().map(OnceLock::into_inner).collect();
-    if let Some(flips) = held_contact_flips(
+    for fl in held_contact_flips(
         input,
         tracks,
         &outs,
@@ -585,19 +585,17 @@ pub fn solve_shot_with_tracks(
         noise,
         span_px,
     ) {
-        for fl in flips {
-            let Some(o) = outs[fl.joint].as_mut() else {
-                continue;
-            };
-            for f in fl.start..fl.end {
-                if let Some(b) = o.bone[f].as_mut() {
-                    b.z = -b.z;
-                }
-                o.bits[f] = o.bits[f].map(Depth::flipped);
-                // The inference chose the other side here: as unsure as it gets.
-                if let Some(m) = o.margin.get_mut(f) {
-                    *m = 0.0;
-                }
+        let Some(o) = outs[fl.joint].as_mut() else {
+            continue;
+        };
+        for f in fl.start..fl.end {
+            if let Some(b) = o.bone[f].as_mut() {
+                b.z = -b.z;
+            }
+            o.bits[f] = o.bits[f].map(Depth::flipped);
+            // The inference chose the other side here: as unsure as it gets.
+            if let Some(m) = o.margin.get_mut(f) {
+                *m = 0.0;
             }
         }
     }
@@ -661,8 +659,7 @@ pub fn solve_shot_with_tracks(
 }
 
 /// The stretches of bones on the chains between contacts to read the other way
-/// ([`super::contact`]); `None` where there is nothing to do (no two contacts, no noise, no
-/// known figure size).
+/// ([`super::contact`]); none without two contacts, click noise or a known figure size.
 fn held_contact_flips(
     input: &ShotInput,
     tracks: &Tracks,
@@ -671,7 +668,7 @@ fn held_contact_flips(
     (hinges, body, gain): (&[Hinge], &BodyFrames, f64),
     noise: f64,
     span_px: f64,
-) -> Option<Vec<super::contact::Flip>> {
+) -> Vec<super::contact::Flip> {
     let skel = input.skeleton;
     let nf = input.frames.len();
     if skel.contacts.len() < 2
@@ -680,7 +677,7 @@ fn held_contact_flips(
         || !span_px.is_finite()
         || span_px <= 0.0
     {
-        return None;
+        return Vec::new();
     }
     let z: Vec<Vec<Option<f64>>> = outs
         .iter()
@@ -744,7 +741,7 @@ fn held_contact_flips(
         }
         d
     };
-    let flips = super::contact::held_flips(
+    super::contact::held_flips(
         skel,
         &super::contact::HeldInput {
             rel: &tracks.rel,
@@ -755,8 +752,7 @@ fn held_contact_flips(
             need_per_frame: HELD_GAIN * sd * sd,
             prior: &prior,
         },
-    );
-    Some(flips)
+    )
 }
 
 /// How far the drawn vector between two contacts may be from its mean over a stretch, as a share
