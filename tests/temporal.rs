@@ -631,6 +631,55 @@ fn a_forearm_held_forward_while_the_arm_rises_stays_in_front() {
     }
 }
 
+/// Jumping jacks seen from the side: the left arm, straight, swung out sideways from hanging to
+/// overhead and back twice (toward the camera from one side, away from it from the other), at
+/// 1 px with the first frame's bits (and with exact clicks). Hanging, the forearm is in the
+/// picture plane, and the mirror image of a straight arm is a forearm folded back by twice the
+/// arm's angle to the plane, which the elbow's side does not rule out (the fold is across it);
+/// an elbow does not fold past some 145 degrees, and the arm overhead would be folded flat.
+/// Without that limit the forearm is read folded back from one side, over most of the shot, in
+/// 3 of the 6 noisy shots.
+#[test]
+fn a_straight_arm_swung_out_sideways_is_not_read_folded_back() {
+    use glam::DMat3;
+    let n = 96;
+    let (skel, worlds) = turned_human("LeftShoulder", n, |f| {
+        let t = (1.0 - (std::f64::consts::TAU * f as f64 / 48.0).cos()) / 2.0;
+        DMat3::from_rotation_z((-85.0 + 160.0 * t).to_radians())
+    });
+    let (e, wrist) = (
+        skel.index_of("LeftElbow").unwrap(),
+        skel.index_of("LeftWrist").unwrap(),
+    );
+    let mut bad = Vec::new();
+    for yaw in [90.0, 270.0] {
+        let view = View {
+            camera: OrbitCamera::new(yaw, 10.0),
+            ..human_view(yaw)
+        };
+        for (noise, seed) in [(0.0, 1), (1.0, 1), (1.0, 2), (1.0, 3)] {
+            let (_, solved) = solve_from_first_bits(&skel, &worlds, &view, noise, seed);
+            // Where the forearm is out of the picture plane by a fifth of its length.
+            let wrong: Vec<usize> = (0..n)
+                .filter(|&f| {
+                    let (a, b) = (
+                        to_view(&view, worlds[f][wrist]),
+                        to_view(&view, worlds[f][e]),
+                    );
+                    (a.z - b.z).abs() > 0.2 * skel.bone_length(wrist)
+                        && solved.solution.bits[f][wrist] != Depth::from_dz(a.z - b.z)
+                })
+                .collect();
+            if !wrong.is_empty() {
+                bad.push(format!(
+                    "yaw {yaw}, {noise} px, seed {seed}: frames {wrong:?}"
+                ));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "{bad:#?}");
+}
+
 /// A leg raised forward 60 degrees, straight, seen from the front and from 45 degrees off with
 /// the camera a little above (so the standing leg points a little away): the thigh crosses the
 /// picture plane toward the camera and is read so, with exact clicks. Its mirror image, swung

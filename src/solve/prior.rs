@@ -45,6 +45,10 @@ pub struct Hinge {
     /// thigh twists (a hip turns some 45 degrees; [`KNEE_WEDGE`]). `None` for an elbow: a
     /// shoulder twists the upper arm too far for a wedge to say anything.
     pub wedge: Option<f64>,
+    /// For an elbow (any hinge but a knee): the cosine of the deepest fold it makes freely,
+    /// negated ([`ELBOW_FOLD_FREE`]); a reading folding the lower bone further back along the
+    /// upper one costs ([`fold_costs`]). `None` for a knee: a crouch folds it almost flat.
+    pub fold_free: Option<f64>,
 }
 
 /// The outward direction of a limb ([`Hinge::outward`]).
@@ -159,6 +163,7 @@ pub fn hinges(skel: &Skeleton) -> Vec<Hinge> {
             out.push(Hinge {
                 outward,
                 wedge: knee.then_some(KNEE_WEDGE),
+                fold_free: (!knee).then_some(ELBOW_FOLD_FREE),
                 joint: j,
                 lower: c,
                 frames: frames.clone(),
@@ -541,10 +546,11 @@ pub const HINGE_MARGIN: f64 = 0.15;
 /// drawn `q`, with the upper bone `upper`, the hinge's side in this frame `side`
 /// ([`hinge_side`]) and the cosine of the upper bone's swing from its rest direction `swing`
 /// ([`HingeTurn::swing_cos`]; it widens a knee's wedge, [`WEDGE_SWING`]), before the bone's
-/// squared length and the prior gain: a fold to the wrong
-/// side beyond [`HINGE_MARGIN`], and for a knee a fold out of its wedge ([`Hinge::wedge`]: the
-/// fold's part across the side beyond the wedge's tangent times its part along it, and
-/// [`WEDGE_MARGIN`], squared, times [`WEDGE_WEIGHT`]).
+/// squared length and the prior gain: a fold to the wrong side beyond [`HINGE_MARGIN`]; for an
+/// elbow, a fold deeper than [`Hinge::fold_free`] (the cosine's excess, squared, times
+/// [`FOLD_WEIGHT`]); for a knee, a fold out of its wedge ([`Hinge::wedge`]: the fold's part
+/// across the side beyond the wedge's tangent times its part along it, and [`WEDGE_MARGIN`],
+/// squared, times [`WEDGE_WEIGHT`]).
 pub fn fold_costs(
     hinge: &Hinge,
     q: DVec2,
@@ -566,6 +572,13 @@ pub fn fold_costs(
     };
     let c = dots(side);
     let mut out = c.map(|c| HINGE_WEIGHT * wrong_side_cost(c, HINGE_MARGIN));
+    if let Some(free) = hinge.fold_free {
+        // How far the reading folds the lower bone back along the upper one.
+        let cu = dots(upper.normalize_or_zero());
+        for k in 0..2 {
+            out[k] += FOLD_WEIGHT * wrong_side_cost(cu[k], free);
+        }
+    }
     if let Some(tan) = hinge.wedge {
         // The twist the side is carried without shows more the further the thigh swings.
         let tan = tan * (1.0 + WEDGE_SWING * (1.0 - swing).max(0.0));
@@ -580,6 +593,23 @@ pub fn fold_costs(
     }
     out
 }
+
+/// [`Hinge::fold_free`] of an elbow: a fold of 143 degrees (cosine -0.8) is free, a deeper one
+/// costs. An elbow flexes some 145 degrees at most (the forearm meets the upper arm); the
+/// motions' elbows fold 131 degrees at the most (a dab: the face in the elbow). The reading it
+/// rules out is the mirror image of a straight arm swinging out of the picture plane: the
+/// forearm folded back by twice the arm's angle to the plane, which the hinge's side does not
+/// catch when the fold is across it (an arm swung sideways seen from the side). On the accuracy
+/// benchmark (17 December, ten seeds, first-frame bits, 1 px): none 37.07 mm; weight 3 and a
+/// cosine of -0.8 36.18, the jumping jacks seen from the side 47.9 to 26.6 and the dab from 135
+/// degrees 31.9 to 29.1 (six seeds), no motion and view worse; weight 30 at -0.7, -0.8, -0.85:
+/// 35.97, 36.02, 36.17, but then a forearm whose upper arm is read mirrored (crossing in front
+/// of the chest) follows it behind the body rather than fold a little past the limit. Freer (a
+/// cosine of -0.5, -0.3) breaks the dab seen from the side (40.6 to 57.6 at -0.3); knees too, the
+/// held-out crouch (25.0 to 45 mm).
+pub const ELBOW_FOLD_FREE: f64 = 0.8;
+/// Weight of an elbow's fold beyond [`ELBOW_FOLD_FREE`] ([`fold_costs`]), as the hinge prior's.
+pub const FOLD_WEIGHT: f64 = 3.0;
 
 /// [`Hinge::wedge`] of a knee: 45 degrees. Motion capture knees fold within 43 degrees of the
 /// side carried without twist (the benchmark's three motions, folds over 11 degrees: 99 % within
@@ -854,6 +884,44 @@ mod tests {
         let e_side = hinge_side(&skel, elbow, rot, down);
         let costs = fold_costs(elbow, q, 0.05, down, e_side, 1.0);
         assert!(costs[0] == 0.0 || costs[1] == 0.0, "{costs:?}");
+    }
+
+    #[test]
+    fn an_elbow_folded_back_past_its_limit_costs_and_a_knee_does_not() {
+        let skel = load_skeleton("human").unwrap();
+        let h = hinges(&skel);
+        let find = |n: &str| h.iter().find(|h| skel.name(h.joint) == n).unwrap();
+        let (elbow, knee) = (find("LeftElbow"), find("LeftKnee"));
+        assert_eq!(elbow.fold_free, Some(ELBOW_FOLD_FREE));
+        assert_eq!(knee.fold_free, None);
+        // The fold's own part of the costs: the same hinge without the limit subtracted.
+        let fold = |hinge: &Hinge, q: glam::DVec2, a: f64, upper: DVec3| {
+            let side = hinge_side(&skel, hinge, DMat3::IDENTITY, upper);
+            let free = Hinge {
+                fold_free: None,
+                ..hinge.clone()
+            };
+            let (with, without) = (
+                fold_costs(hinge, q, a, upper, side, 1.0),
+                fold_costs(&free, q, a, upper, side, 1.0),
+            );
+            [with[0] - without[0], with[1] - without[1]]
+        };
+        // The upper arm pointing at the viewer, a little aside; the forearm drawn on its line:
+        // near, the arm is straight (free); far, folded back 157 degrees (costs).
+        let upper = DVec3::new(0.2, 0.0, 0.98);
+        let q = glam::DVec2::new(0.2, 0.0);
+        let c = fold(elbow, q, 0.98, upper);
+        let want = FOLD_WEIGHT * (0.92 - ELBOW_FOLD_FREE).powi(2);
+        assert!(c[0] == 0.0 && (c[1] - want).abs() < 0.1 * want, "{c:?}");
+        // Folded back 120 degrees: free (cos -0.5).
+        let upper = DVec3::new(0.5, 0.0, 0.866);
+        let c = fold(elbow, glam::DVec2::new(0.5, 0.0), 0.866, upper);
+        assert_eq!(c, [0.0; 2]);
+        // A knee folds flat in a crouch: nothing.
+        let thigh = DVec3::new(0.0, -0.2, 0.98);
+        let c = fold(knee, glam::DVec2::new(0.0, -0.2), 0.98, thigh);
+        assert_eq!(c, [0.0; 2]);
     }
 
     #[test]
