@@ -545,12 +545,13 @@ pub const HINGE_MARGIN: f64 = 0.15;
 /// What a hinge's prior costs the two readings (near: depth `+a`, far: `-a`) of its lower bone
 /// drawn `q`, with the upper bone `upper`, the hinge's side in this frame `side`
 /// ([`hinge_side`]) and the cosine of the upper bone's swing from its rest direction `swing`
-/// ([`HingeTurn::swing_cos`]; it widens a knee's wedge, [`WEDGE_SWING`]), before the bone's
-/// squared length and the prior gain: a fold to the wrong side beyond [`HINGE_MARGIN`]; for an
-/// elbow, a fold deeper than [`Hinge::fold_free`] (the cosine's excess, squared, times
-/// [`FOLD_WEIGHT`]); for a knee, a fold out of its wedge ([`Hinge::wedge`]: the fold's part
-/// across the side beyond the wedge's tangent times its part along it, and [`WEDGE_MARGIN`],
-/// squared, times [`WEDGE_WEIGHT`]).
+/// ([`HingeTurn::swing_cos`]; it widens a knee's wedge, [`WEDGE_SWING`]), at the prior gain
+/// `gain` ([`crate::solve::temporal::prior_gain`]), before the bone's squared length: a fold to
+/// the wrong side beyond [`HINGE_MARGIN`]; for a knee, a fold out of its wedge
+/// ([`Hinge::wedge`]: the fold's part across the side beyond the wedge's tangent times its part
+/// along it, and [`WEDGE_MARGIN`], squared, times [`WEDGE_WEIGHT`]); for an elbow, a fold deeper
+/// than [`Hinge::fold_free`] (the cosine's excess, squared, times [`FOLD_WEIGHT`], at a gain of
+/// at least [`FOLD_GAIN_FLOOR`]).
 pub fn fold_costs(
     hinge: &Hinge,
     q: DVec2,
@@ -558,6 +559,7 @@ pub fn fold_costs(
     upper: DVec3,
     side: DVec3,
     swing: f64,
+    gain: f64,
 ) -> [f64; 2] {
     let n = (q.length_squared() + a * a).sqrt();
     if !(n > 0.0 && n.is_finite()) {
@@ -571,24 +573,23 @@ pub fn fold_costs(
         [(xy + a * w.z) / n, (xy - a * w.z) / n]
     };
     let c = dots(side);
+    let cu = dots(upper.normalize_or_zero());
     let mut out = c.map(|c| HINGE_WEIGHT * wrong_side_cost(c, HINGE_MARGIN));
-    if let Some(free) = hinge.fold_free {
-        // How far the reading folds the lower bone back along the upper one.
-        let cu = dots(upper.normalize_or_zero());
-        for k in 0..2 {
-            out[k] += FOLD_WEIGHT * wrong_side_cost(cu[k], free);
-        }
-    }
     if let Some(tan) = hinge.wedge {
         // The twist the side is carried without shows more the further the thigh swings.
         let tan = tan * (1.0 + WEDGE_SWING * (1.0 - swing).max(0.0));
-        let (cu, cs) = (
-            dots(upper.normalize_or_zero()),
-            dots(side.normalize_or_zero()),
-        );
+        let cs = dots(side.normalize_or_zero());
         for k in 0..2 {
             let across = (1.0 - cu[k] * cu[k] - cs[k] * cs[k]).max(0.0).sqrt();
             out[k] += wedge_cost(across, cs[k], tan);
+        }
+    }
+    let mut out = out.map(|c| gain * c);
+    if let Some(free) = hinge.fold_free {
+        // How far the reading folds the lower bone back along the upper one, weighed as if the
+        // clicks were noisy however exact they are.
+        for k in 0..2 {
+            out[k] += gain.max(FOLD_GAIN_FLOOR) * FOLD_WEIGHT * wrong_side_cost(cu[k], free);
         }
     }
     out
@@ -610,6 +611,12 @@ pub fn fold_costs(
 pub const ELBOW_FOLD_FREE: f64 = 0.8;
 /// Weight of an elbow's fold beyond [`ELBOW_FOLD_FREE`] ([`fold_costs`]), as the hinge prior's.
 pub const FOLD_WEIGHT: f64 = 3.0;
+/// The least prior gain ([`crate::solve::temporal::prior_gain`]) the fold limit is weighed at:
+/// an anatomical limit, not a tie-breaker, even with exact clicks (first-frame bits, seed 1:
+/// 8.13 to 7.14 mm, the jumping jacks seen from the side 30.0 to 2.2, the dab from the front
+/// 21.6 to 18.9; the held-out crouch 0.00 both). At 1 and 0.5 px the gain is above it (12,
+/// 4.2).
+pub const FOLD_GAIN_FLOOR: f64 = 3.0;
 
 /// [`Hinge::wedge`] of a knee: 45 degrees. Motion capture knees fold within 43 degrees of the
 /// side carried without twist (the benchmark's three motions, folds over 11 degrees: 99 % within
@@ -849,20 +856,20 @@ mod tests {
         let side = hinge_side(&skel, knee, rot, down);
         assert_eq!(knee.wedge, Some(KNEE_WEDGE));
         // Aside (0.5, -1, 0); back and a little aside (0.2, -1, -0.4), the far reading; down.
-        let aside = fold_costs(knee, glam::DVec2::new(0.5, -1.0), 0.0, down, side, 1.0);
+        let aside = fold_costs(knee, glam::DVec2::new(0.5, -1.0), 0.0, down, side, 1.0, 1.0);
         assert!(aside[0] > 0.1, "{aside:?}");
-        let back_aside = fold_costs(knee, glam::DVec2::new(0.2, -1.0), 0.4, down, side, 1.0);
+        let back_aside = fold_costs(knee, glam::DVec2::new(0.2, -1.0), 0.4, down, side, 1.0, 1.0);
         assert_eq!(back_aside[1], 0.0);
         assert_eq!(
-            fold_costs(knee, glam::DVec2::NEG_Y, 0.0, down, side, 1.0),
+            fold_costs(knee, glam::DVec2::NEG_Y, 0.0, down, side, 1.0, 1.0),
             [0.0; 2]
         );
         // Folded 55 degrees off the side (aside 0.82, back 0.57 of the shin's fold): out of
         // the wedge of a thigh hanging as at rest, within it for a thigh swung to a right angle.
         let q = glam::DVec2::new(0.82 * 0.5, -0.866);
         let (hanging, swung) = (
-            fold_costs(knee, q, 0.57 * 0.5, down, side, 1.0),
-            fold_costs(knee, q, 0.57 * 0.5, down, side, 0.0),
+            fold_costs(knee, q, 0.57 * 0.5, down, side, 1.0, 1.0),
+            fold_costs(knee, q, 0.57 * 0.5, down, side, 0.0, 1.0),
         );
         assert!(hanging[1] > 0.0 && swung[1] == 0.0, "{hanging:?} {swung:?}");
         // Elbows have no wedge.
@@ -874,15 +881,15 @@ mod tests {
         // Both costs of a shin's two readings at once: drawn down and aside, read toward the
         // viewer (+z, forward: the wrong side) or away (back, within the wedge).
         let q = glam::DVec2::new(0.1, -0.3);
-        let costs = fold_costs(knee, q, 0.2, down, side, 1.0);
+        let costs = fold_costs(knee, q, 0.2, down, side, 1.0, 1.0);
         assert!(costs[0] > 0.1 && costs[1] == 0.0, "{costs:?}");
         // Drawn far aside: both readings fold out of the knee's wedge, the wrong side's more.
         let q = glam::DVec2::new(0.3, -0.3);
-        let costs = fold_costs(knee, q, 0.05, down, side, 1.0);
+        let costs = fold_costs(knee, q, 0.05, down, side, 1.0, 1.0);
         assert!(costs[1] > 0.0 && costs[0] > costs[1], "{costs:?}");
         // An elbow only pays for the wrong side.
         let e_side = hinge_side(&skel, elbow, rot, down);
-        let costs = fold_costs(elbow, q, 0.05, down, e_side, 1.0);
+        let costs = fold_costs(elbow, q, 0.05, down, e_side, 1.0, 1.0);
         assert!(costs[0] == 0.0 || costs[1] == 0.0, "{costs:?}");
     }
 
@@ -894,33 +901,37 @@ mod tests {
         let (elbow, knee) = (find("LeftElbow"), find("LeftKnee"));
         assert_eq!(elbow.fold_free, Some(ELBOW_FOLD_FREE));
         assert_eq!(knee.fold_free, None);
-        // The fold's own part of the costs: the same hinge without the limit subtracted.
-        let fold = |hinge: &Hinge, q: glam::DVec2, a: f64, upper: DVec3| {
+        // The fold's own part of the costs at prior gain `gain`: the same hinge without the
+        // limit subtracted.
+        let fold = |hinge: &Hinge, q: glam::DVec2, a: f64, upper: DVec3, gain: f64| {
             let side = hinge_side(&skel, hinge, DMat3::IDENTITY, upper);
             let free = Hinge {
                 fold_free: None,
                 ..hinge.clone()
             };
             let (with, without) = (
-                fold_costs(hinge, q, a, upper, side, 1.0),
-                fold_costs(&free, q, a, upper, side, 1.0),
+                fold_costs(hinge, q, a, upper, side, 1.0, gain),
+                fold_costs(&free, q, a, upper, side, 1.0, gain),
             );
             [with[0] - without[0], with[1] - without[1]]
         };
         // The upper arm pointing at the viewer, a little aside; the forearm drawn on its line:
-        // near, the arm is straight (free); far, folded back 157 degrees (costs).
+        // near, the arm is straight (free); far, folded back 157 degrees (costs, at the gain of
+        // noisy clicks, and with exact ones at no less than the floor).
         let upper = DVec3::new(0.2, 0.0, 0.98);
         let q = glam::DVec2::new(0.2, 0.0);
-        let c = fold(elbow, q, 0.98, upper);
-        let want = FOLD_WEIGHT * (0.92 - ELBOW_FOLD_FREE).powi(2);
-        assert!(c[0] == 0.0 && (c[1] - want).abs() < 0.1 * want, "{c:?}");
+        for (gain, weighed) in [(12.0, 12.0), (0.03, FOLD_GAIN_FLOOR)] {
+            let c = fold(elbow, q, 0.98, upper, gain);
+            let want = weighed * FOLD_WEIGHT * (0.92 - ELBOW_FOLD_FREE).powi(2);
+            assert!(c[0] == 0.0 && (c[1] - want).abs() < 0.1 * want, "{c:?}");
+        }
         // Folded back 120 degrees: free (cos -0.5).
         let upper = DVec3::new(0.5, 0.0, 0.866);
-        let c = fold(elbow, glam::DVec2::new(0.5, 0.0), 0.866, upper);
+        let c = fold(elbow, glam::DVec2::new(0.5, 0.0), 0.866, upper, 12.0);
         assert_eq!(c, [0.0; 2]);
         // A knee folds flat in a crouch: nothing.
         let thigh = DVec3::new(0.0, -0.2, 0.98);
-        let c = fold(knee, glam::DVec2::new(0.0, -0.2), 0.98, thigh);
+        let c = fold(knee, glam::DVec2::new(0.0, -0.2), 0.98, thigh, 12.0);
         assert_eq!(c, [0.0; 2]);
     }
 

@@ -728,6 +728,7 @@ fn held_contact_flips(
                         up,
                         turn.side_for(u),
                         turn.swing_cos(u),
+                        gain,
                     );
                     if zl >= 0.0 {
                         c[0]
@@ -736,7 +737,7 @@ fn held_contact_flips(
                     }
                 };
                 let (zu2, zl2) = if h.joint == j { (-zu, zl) } else { (zu, -zl) };
-                d += gain * rl * rl * (cost(zu2, zl2) - cost(zu, zl));
+                d += rl * rl * (cost(zu2, zl2) - cost(zu, zl));
             }
         }
         d
@@ -1125,9 +1126,10 @@ fn solve_bone(
                     up,
                     turn.side_for(u),
                     turn.swing_cos(u),
+                    priors.gain,
                 );
                 for (p, c) in pr.iter_mut().zip(costs) {
-                    *p += priors.gain * r * r * c;
+                    *p += r * r * c;
                 }
             }
         }
@@ -1173,14 +1175,15 @@ fn solve_bone(
                 };
                 for (p, sign) in pr.iter_mut().zip([1.0, -1.0]) {
                     let up = DVec3::new(plane[k].x, plane[k].y, sign * depth_abs[k]) * inv;
-                    let costs = fold_costs(h, pl, al, up, turn.side_for(up), turn.swing_cos(up));
+                    let (side, swing) = (turn.side_for(up), turn.swing_cos(up));
+                    let costs = fold_costs(h, pl, al, up, side, swing, priors.gain);
                     // The better of the lower bone's readings (the user's, when set).
                     let best = match user {
                         Some(Depth::Near) => costs[0],
                         Some(Depth::Far) => costs[1],
                         None => costs[0].min(costs[1]),
                     };
-                    *p += priors.gain * CHILD_WEIGHT * rl * rl * best;
+                    *p += CHILD_WEIGHT * rl * rl * best;
                 }
             }
         }
