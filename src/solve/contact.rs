@@ -110,11 +110,39 @@ struct Held {
     sum_sq: f64,
 }
 
+impl Pair {
+    /// The sign of the bone ending at `joint` in the depth between the contacts, when it is on
+    /// the path.
+    fn sign_of(&self, joint: usize) -> Option<f64> {
+        self.path
+            .iter()
+            .find(|&&(j, _)| j == joint)
+            .map(|&(_, s)| s)
+    }
+}
+
 impl Held {
     /// The sum of squared deviations from the mean, from the running sums.
     fn spread(&self, sum: f64, sum_sq: f64) -> f64 {
         let n = (self.end - self.start) as f64;
         sum_sq - sum * sum / n
+    }
+
+    /// How turning `c` (a bone on the path with `sign`, its depths `z`; the depths between the
+    /// contacts `depth`) changes this stretch's running sums: `(sum, sum of squares)`; `None`
+    /// where they do not overlap.
+    fn turned(&self, depth: &[f64], z: &[Option<f64>], sign: f64, c: &Flip) -> Option<(f64, f64)> {
+        let (s, e) = (self.start.max(c.start), self.end.min(c.end));
+        if s >= e {
+            return None;
+        }
+        let (mut ds, mut dsq) = (0.0, 0.0);
+        for (zf, &d) in z[s..e].iter().zip(&depth[s..e]) {
+            let delta = -2.0 * sign * zf.unwrap_or(0.0);
+            ds += delta;
+            dsq += 2.0 * d * delta + delta * delta;
+        }
+        Some((ds, dsq))
     }
 }
 
@@ -242,38 +270,20 @@ pub fn held_flips(skel: &Skeleton, input: &HeldInput) -> Vec<Flip> {
             }
         }
     }
-    // What turning a candidate does to the spread of every held stretch it meets (its gain), and
-    // the change of the running sums.
-    // (The changes are collected only when the flip is applied: no allocation while weighing.)
-    let effect = |pairs: &[Pair],
-                  z: &[Vec<Option<f64>>],
-                  c: &Flip,
-                  apply: bool|
-     -> (f64, Vec<(usize, usize, f64, f64)>) {
+    // What turning a candidate does to the spread of every held stretch it meets (its gain).
+    let gain_of = |pairs: &[Pair], z: &[Vec<Option<f64>>], c: &Flip| -> f64 {
         let mut gain = 0.0;
-        let mut changes = Vec::new();
-        for (pi, pair) in pairs.iter().enumerate() {
-            let Some(&(_, sign)) = pair.path.iter().find(|&&(j, _)| j == c.joint) else {
+        for pair in pairs {
+            let Some(sign) = pair.sign_of(c.joint) else {
                 continue;
             };
-            for (hi, h) in pair.held.iter().enumerate() {
-                let (s, e) = (h.start.max(c.start), h.end.min(c.end));
-                if s >= e {
-                    continue;
-                }
-                let (mut ds, mut dsq) = (0.0, 0.0);
-                for (zf, &d) in z[c.joint][s..e].iter().zip(&pair.depth[s..e]) {
-                    let delta = -2.0 * sign * zf.unwrap_or(0.0);
-                    ds += delta;
-                    dsq += 2.0 * d * delta + delta * delta;
-                }
-                gain += h.spread(h.sum, h.sum_sq) - h.spread(h.sum + ds, h.sum_sq + dsq);
-                if apply {
-                    changes.push((pi, hi, ds, dsq));
+            for h in &pair.held {
+                if let Some((ds, dsq)) = h.turned(&pair.depth, &z[c.joint], sign, c) {
+                    gain += h.spread(h.sum, h.sum_sq) - h.spread(h.sum + ds, h.sum_sq + dsq);
                 }
             }
         }
-        (gain, changes)
+        gain
     };
     let mut chosen: Vec<Flip> = Vec::new();
     // Each candidate's prior cost, worked out when first needed and again only after a flip
@@ -285,7 +295,7 @@ pub fn held_flips(skel: &Skeleton, input: &HeldInput) -> Vec<Flip> {
             if chosen.contains(c) {
                 continue;
             }
-            let gain = effect(&pairs, &z, c, false).0;
+            let gain = gain_of(&pairs, &z, c);
             let over = gain - input.need_per_frame * (c.end - c.start) as f64;
             let over = if over > 0.0 {
                 over - *priced[k].get_or_insert_with(|| (input.prior)(c.joint, c.start, c.end, &z))
@@ -298,18 +308,20 @@ pub fn held_flips(skel: &Skeleton, input: &HeldInput) -> Vec<Flip> {
         }
         let Some((_, k)) = best else { break };
         let c = cands[k];
-        let (_, changes) = effect(&pairs, &z, &c, true);
-        for (pi, hi, ds, dsq) in changes {
-            let h = &mut pairs[pi].held[hi];
-            h.sum += ds;
-            h.sum_sq += dsq;
-        }
         for pair in &mut pairs {
-            if let Some(&(_, sign)) = pair.path.iter().find(|&&(j, _)| j == c.joint) {
-                let zs = &z[c.joint][c.start..c.end];
-                for (d, zf) in pair.depth[c.start..c.end].iter_mut().zip(zs) {
-                    *d -= 2.0 * sign * zf.unwrap_or(0.0);
+            let Some(sign) = pair.sign_of(c.joint) else {
+                continue;
+            };
+            // The running sums from the depths before the turn, then the depths.
+            for h in &mut pair.held {
+                if let Some((ds, dsq)) = h.turned(&pair.depth, &z[c.joint], sign, &c) {
+                    h.sum += ds;
+                    h.sum_sq += dsq;
                 }
+            }
+            let zs = &z[c.joint][c.start..c.end];
+            for (d, zf) in pair.depth[c.start..c.end].iter_mut().zip(zs) {
+                *d -= 2.0 * sign * zf.unwrap_or(0.0);
             }
         }
         for v in z[c.joint][c.start..c.end].iter_mut().flatten() {
