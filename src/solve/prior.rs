@@ -483,6 +483,22 @@ impl HingeTurn {
     pub fn swing_cos(&self, u: DVec3) -> f64 {
         self.from.dot(u)
     }
+
+    /// [`fold_costs`] of the two readings of `hinge`'s lower bone drawn `q` with depth magnitude
+    /// `a`, the upper bone `upper` in this frame, at the prior gain `gain`: the side and the
+    /// swing worked out for `upper` here.
+    pub fn fold_costs(&self, hinge: &Hinge, q: DVec2, a: f64, upper: DVec3, gain: f64) -> [f64; 2] {
+        let u = upper.normalize_or_zero();
+        fold_costs(
+            hinge,
+            q,
+            a,
+            upper,
+            self.side_for(u),
+            self.swing_cos(u),
+            gain,
+        )
+    }
 }
 
 /// The hinge's side in a frame, across the upper bone: a reading `l` of the lower bone folds

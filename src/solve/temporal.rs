@@ -31,9 +31,9 @@ use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, 
 use super::infer::{infer, OrderWeights};
 use super::par::{map_chunks, run_graph};
 use super::prior::{
-    crossing_cost, fold_costs, frame_rotation, hinges, pair_misfit, reading_cos, rest_dir,
-    rest_frames, rigid_pair, trunk_bones, trunk_cost, wrong_side_cost, Handedness, Hinge,
-    HingeTurn, Outward, Trunk,
+    crossing_cost, frame_rotation, hinges, pair_misfit, reading_cos, rest_dir, rest_frames,
+    rigid_pair, trunk_bones, trunk_cost, wrong_side_cost, Handedness, Hinge, HingeTurn, Outward,
+    Trunk,
 };
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{
@@ -720,16 +720,7 @@ fn held_contact_flips(
                 let turn = HingeTurn::new(skel, h, rot);
                 let cost = |zu: f64, zl: f64| {
                     let up = DVec3::new(vu.x, vu.y, zu);
-                    let u = up.normalize_or_zero();
-                    let c = fold_costs(
-                        h,
-                        vl.truncate(),
-                        zl.abs(),
-                        up,
-                        turn.side_for(u),
-                        turn.swing_cos(u),
-                        gain,
-                    );
+                    let c = turn.fold_costs(h, vl.truncate(), zl.abs(), up, gain);
                     if zl >= 0.0 {
                         c[0]
                     } else {
@@ -1118,16 +1109,7 @@ fn solve_bone(
                     continue;
                 };
                 let turn = HingeTurn::new(skel, h.hinge, rot);
-                let u = up.normalize_or_zero();
-                let costs = fold_costs(
-                    h.hinge,
-                    plane[k],
-                    depth_abs[k],
-                    up,
-                    turn.side_for(u),
-                    turn.swing_cos(u),
-                    priors.gain,
-                );
+                let costs = turn.fold_costs(h.hinge, plane[k], depth_abs[k], up, priors.gain);
                 for (p, c) in pr.iter_mut().zip(costs) {
                     *p += r * r * c;
                 }
@@ -1175,8 +1157,7 @@ fn solve_bone(
                 };
                 for (p, sign) in pr.iter_mut().zip([1.0, -1.0]) {
                     let up = DVec3::new(plane[k].x, plane[k].y, sign * depth_abs[k]) * inv;
-                    let (side, swing) = (turn.side_for(up), turn.swing_cos(up));
-                    let costs = fold_costs(h, pl, al, up, side, swing, priors.gain);
+                    let costs = turn.fold_costs(h, pl, al, up, priors.gain);
                     // The better of the lower bone's readings (the user's, when set).
                     let best = match user {
                         Some(Depth::Near) => costs[0],
