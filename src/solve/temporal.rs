@@ -588,6 +588,7 @@ pub fn solve_shot_with_tracks(
         let Some(o) = outs[fl.joint].as_mut() else {
             continue;
         };
+        // (`zrel` is left as it was: only the bones' solves read it, and they are done.)
         for f in fl.start..fl.end {
             if let Some(b) = o.bone[f].as_mut() {
                 b.z = -b.z;
