@@ -18,9 +18,11 @@ pub struct View {
 
 /// The turn that stands a motion upright, its vertical axis on +y as the orbit camera expects
 /// (motion capture comes y-up or z-up): the world axis along which the figure is tallest over the
-/// frames (joint 0 the root), pointing to where most joints are above the root (a body has more
-/// joints above its hips than below).
-pub fn upright(frames: &[Vec<DVec3>]) -> DMat3 {
+/// frames (joint 0 the root), pointing the way the `trunk` joint is from the root over the
+/// frames (the root's bone carrying the most joints, [`trunk_joint`]: the spine), else to where
+/// most joints are above the root. (Counting joints alone turned a figure with fingers upside
+/// down: its hands, at the hips, carry thirty joints.)
+pub fn upright(frames: &[Vec<DVec3>], trunk: Option<usize>) -> DMat3 {
     let mut extent = [0.0f64; 3];
     let mut above = [0i64; 3];
     for f in frames {
@@ -43,7 +45,18 @@ pub fn upright(frames: &[Vec<DVec3>]) -> DMat3 {
     let a = (0..3)
         .max_by(|&i, &j| extent[i].total_cmp(&extent[j]))
         .unwrap_or(1);
-    let down = above[a] < 0;
+    let rise: f64 = trunk.map_or(0.0, |t| {
+        frames
+            .iter()
+            .filter_map(|f| Some(f.get(t)?[a] - f.first()?[a]))
+            .filter(|d| d.is_finite())
+            .sum()
+    });
+    let down = if rise != 0.0 {
+        rise < 0.0
+    } else {
+        above[a] < 0
+    };
     match (a, down) {
         (0, false) => DMat3::from_cols(DVec3::Y, -DVec3::X, DVec3::Z),
         (0, true) => DMat3::from_cols(-DVec3::Y, DVec3::X, DVec3::Z),
@@ -54,9 +67,16 @@ pub fn upright(frames: &[Vec<DVec3>]) -> DMat3 {
     }
 }
 
-/// Turns a motion's frames by [`upright`].
-pub fn stand_upright(frames: &mut [Vec<DVec3>]) {
-    let up = upright(frames);
+/// The bone from the root carrying the most joints (through zero-length joints): a body's spine.
+pub fn trunk_joint(skel: &Skeleton) -> Option<usize> {
+    skel.rigid_children(0)
+        .into_iter()
+        .max_by_key(|&c| skel.carried_by(c))
+}
+
+/// Turns a motion's frames (of `skel`'s joints) by [`upright`].
+pub fn stand_upright(skel: &Skeleton, frames: &mut [Vec<DVec3>]) {
+    let up = upright(frames, trunk_joint(skel));
     frames.iter_mut().flatten().for_each(|p| *p = up * *p);
 }
 
@@ -146,12 +166,21 @@ mod tests {
         .iter()
         .map(|p| DVec3::from_array(*p))
         .collect();
-        let r = upright(std::slice::from_ref(&f));
+        let r = upright(std::slice::from_ref(&f), None);
         assert!((r * DVec3::Z - DVec3::Y).length() < 1e-12);
         assert!((r.determinant() - 1.0).abs() < 1e-12);
         let y_up: Vec<DVec3> = f.iter().map(|&p| r * p).collect();
-        assert_eq!(upright(&[y_up]), DMat3::IDENTITY);
+        assert_eq!(upright(&[y_up], None), DMat3::IDENTITY);
         let upside_down: Vec<DVec3> = f.iter().map(|p| DVec3::new(p.x, p.y, -p.z)).collect();
-        assert!((upright(&[upside_down]) * -DVec3::Z - DVec3::Y).length() < 1e-12);
+        assert!((upright(&[upside_down], None) * -DVec3::Z - DVec3::Y).length() < 1e-12);
+        // Hands with many fingers held below the hips outnumber the joints above them: the
+        // spine says which way is up.
+        let mut fingers = f.clone();
+        fingers.extend((0..8).map(|k| DVec3::new(0.3, 0.01 * k as f64, 0.8)));
+        assert!(
+            (upright(std::slice::from_ref(&fingers), None) * -DVec3::Z - DVec3::Y).length() < 1e-12
+        );
+        let r = upright(std::slice::from_ref(&fingers), Some(3));
+        assert!((r * DVec3::Z - DVec3::Y).length() < 1e-12);
     }
 }

@@ -290,6 +290,89 @@ fn a_knee_that_starts_straight_folds_backward_whichever_way_the_figure_faces() {
     }
 }
 
+/// A human skeleton written as some capture exports write one (a Rokoko BVH): every bone along
+/// its own joint's x axis, the joints' turns left to the motion, so that with no rotation every
+/// chain lies along one line and no knee is seen in it.
+fn along_x_human() -> Skeleton {
+    let joints: Vec<(String, Option<String>, DVec3)> = [
+        ("Hips", "", [0.0, 0.0, 0.0]),
+        ("Spine", "Hips", [0.0, 13.0, 0.0]),
+        ("Spine1", "Spine", [12.7, 0.0, 0.0]),
+        ("Spine2", "Spine1", [12.8, 0.0, 0.0]),
+        ("Neck", "Spine2", [18.2, 0.0, 0.0]),
+        ("Head", "Neck", [11.0, 0.0, 0.0]),
+        ("LeftShoulder", "Spine2", [10.4, -7.0, 1.9]),
+        ("LeftArm", "LeftShoulder", [13.5, 0.0, 0.0]),
+        ("LeftForeArm", "LeftArm", [26.1, 0.0, 0.0]),
+        ("LeftHand", "LeftForeArm", [28.9, 0.0, 0.0]),
+        ("RightShoulder", "Spine2", [10.4, 7.0, 1.9]),
+        ("RightArm", "RightShoulder", [13.5, 0.0, 0.0]),
+        ("RightForeArm", "RightArm", [26.1, 0.0, 0.0]),
+        ("RightHand", "RightForeArm", [28.9, 0.0, 0.0]),
+        ("LeftUpLeg", "Hips", [8.1, 0.0, 0.0]),
+        ("LeftLeg", "LeftUpLeg", [43.2, 0.0, 0.0]),
+        ("LeftFoot", "LeftLeg", [43.3, 0.0, 0.0]),
+        ("LeftToeBase", "LeftFoot", [14.6, 0.0, 0.0]),
+        ("RightUpLeg", "Hips", [-8.1, 0.0, 0.0]),
+        ("RightLeg", "RightUpLeg", [43.2, 0.0, 0.0]),
+        ("RightFoot", "RightLeg", [43.3, 0.0, 0.0]),
+        ("RightToeBase", "RightFoot", [14.6, 0.0, 0.0]),
+    ]
+    .iter()
+    .map(|(n, p, o)| {
+        (
+            n.to_string(),
+            (!p.is_empty()).then(|| p.to_string()),
+            DVec3::from(*o),
+        )
+    })
+    .collect();
+    Skeleton::from_tree("along_x", &joints).unwrap()
+}
+
+/// The knee test above on a skeleton whose rest pose is no standing figure: the priors read it
+/// standing ([`celcap::solve::upright::upright`]), so its knee still folds backward only. The
+/// figure stands in that pose (legs down, feet forward) and bends its left knee by 80 degrees,
+/// seen from the front and from behind, with 1 px of click noise.
+#[test]
+fn a_skeleton_along_its_joints_axes_still_has_knees_that_fold_backward() {
+    let skel = along_x_human();
+    let standing = celcap::solve::upright::upright(&skel).expect("a standing pose");
+    let rest = standing.rest_positions();
+    let knee = skel.index_of("LeftLeg").unwrap();
+    let ankle = skel.index_of("LeftFoot").unwrap();
+    let n = 60;
+    let worlds: Vec<Vec<DVec3>> = (0..n)
+        .map(|f| {
+            let t = ((f as f64 - 20.0) / 40.0).clamp(0.0, 1.0);
+            let r = glam::DMat3::from_rotation_x(-(80f64).to_radians() * t);
+            (0..skel.len())
+                .map(|j| {
+                    if skel.is_descendant(j, knee) && j != knee {
+                        rest[knee] + r * (rest[j] - rest[knee])
+                    } else {
+                        rest[j]
+                    }
+                })
+                .collect()
+        })
+        .collect();
+    let view = |yaw: f64| View {
+        camera: OrbitCamera::new(yaw, 0.0),
+        pixels_per_unit: 4.0,
+        center: DVec2::new(960.0, 540.0),
+    };
+    for (yaw, want) in [(0.0, Depth::Far), (180.0, Depth::Near)] {
+        for seed in 1..=3 {
+            let (_, solved) = solve_from_first_bits(&skel, &worlds, &view(yaw), 1.0, seed);
+            let wrong = (35..n)
+                .filter(|&f| solved.solution.bits[f][ankle] != want)
+                .count();
+            assert_eq!(wrong, 0, "yaw {yaw}, seed {seed}");
+        }
+    }
+}
+
 /// The scale a shot's noisy clicks give (1 px; no rigid triple to lean on in jumping_jacks, only
 /// the bound over all bones and frames, robust to the noise) within 1 % of the truth.
 #[test]
@@ -504,7 +587,7 @@ fn a_pelvis_turning_round_through_the_picture_plane_is_followed() {
             rest.iter().map(|&p| turn * (p - rest[0])).collect()
         })
         .collect();
-    celcap::synth::stand_upright(&mut worlds);
+    celcap::synth::stand_upright(&skel, &mut worlds);
     let pelvis: Vec<usize> = ["Spine", "LeftUpLeg", "RightUpLeg"]
         .iter()
         .map(|j| skel.index_of(j).unwrap())

@@ -330,7 +330,7 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
             .flat_map(|w| std::iter::repeat_n(w, a.hold))
             .collect();
         if !a.keep_axes {
-            stand_upright(&mut worlds);
+            stand_upright(&data.skeleton, &mut worlds);
         }
         let (data, worlds) = match &a.cut {
             Some(part) => cut_joints(data, worlds, part).map_err(|e| e.in_file(path))?,

@@ -87,7 +87,7 @@ pub fn run(a: &SynthArgs) -> Result<()> {
         .map(|f| data.world_positions(f))
         .collect();
     // Stood upright (z-up motion capture too): the yaw turns the figure about its vertical axis.
-    stand_upright(&mut worlds);
+    stand_upright(skel, &mut worlds);
     let mut frames = Vec::new();
     for (k, w) in worlds.iter().enumerate() {
         let mut o = observe(skel, w, &view, a.noise, &mut rng);

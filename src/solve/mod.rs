@@ -26,6 +26,7 @@ pub mod scale;
 pub mod shot;
 pub mod smooth;
 pub mod temporal;
+pub mod upright;
 
 pub use camera::{OrbitCamera, Viewport};
 pub use frame::{solve_frame, Clamp, FramePose};

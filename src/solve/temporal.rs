@@ -39,6 +39,7 @@ use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{
     estimate_noise, second_difference_power, second_difference_power_over, smooth_pair,
 };
+use super::upright::upright;
 use super::Depth;
 use crate::skeleton::Skeleton;
 
@@ -387,6 +388,12 @@ pub fn solve_shot_with_tracks(
     params: &TemporalParams,
     tracks: &Tracks,
 ) -> ShotSolution {
+    // The priors read a standing pose when the skeleton's rest pose is not one.
+    let standing = upright(input.skeleton);
+    let input = &match &standing {
+        Some(skeleton) => ShotInput { skeleton, ..*input },
+        None => *input,
+    };
     let skel = input.skeleton;
     let frames = input.frames;
     let nf = frames.len();
