@@ -9,7 +9,7 @@
 
 use glam::DVec2;
 
-use super::scale::{choose_candidate, median, scale_candidates_from_triple};
+use super::scale::{choose_candidate, median, scale_candidates_from_triple, weighted_median};
 use super::smooth::smooth_pair;
 use super::temporal::{strength, variance_ratio, Motion};
 use super::{FrameObs, Scales};
@@ -127,7 +127,8 @@ pub(crate) fn bone_bound(
 }
 
 /// The median over frames of the three-point estimates on the clicks `click(f, j)` (frame f of
-/// `nf`, joint j), each frame's candidates chosen against `bound`.
+/// `nf`, joint j), each frame's candidates chosen against `bound` and weighed by the square of
+/// their triangle's shortest side (the inverse of their relative noise's variance).
 pub(crate) fn triple_median_of(
     skeleton: &Skeleton,
     nf: usize,
@@ -147,12 +148,17 @@ pub(crate) fn triple_median_of(
             else {
                 continue;
             };
-            let cands = scale_candidates_from_triple([a, b, c], skeleton.triple_lengths(*t));
+            let sides = skeleton.triple_lengths(*t);
+            let cands = scale_candidates_from_triple([a, b, c], sides);
             if let Some(c) = choose_candidate(&cands, bound, 0.02) {
-                mine.push(c);
+                // A small triangle's candidate is as noisy as the clicks against its size: the
+                // fingers of a hand (ten triangles of a few pixels each) would outvote the
+                // pelvis and chest in a plain median.
+                let short = sides[0].min(sides[1]).min(sides[2]);
+                mine.push((c, short * short));
             }
         }
-        if let Some(m) = median(&mut mine) {
+        if let Some(m) = weighted_median(&mut mine) {
             all.push(m);
         }
     }

@@ -123,6 +123,32 @@ pub(crate) fn median(v: &mut [f64]) -> Option<f64> {
     })
 }
 
+/// The weighted median of `(value, weight)` pairs (weights not negative): the value where the
+/// weights below and above it balance, the mean of the two values either side when they
+/// balance exactly between them (so equal weights give [`median`]). `None` when empty or the
+/// weights sum to nothing.
+pub(crate) fn weighted_median(v: &mut [(f64, f64)]) -> Option<f64> {
+    let total: f64 = v.iter().map(|x| x.1).sum();
+    if v.is_empty() || !(total > 0.0 && total.is_finite()) {
+        return None;
+    }
+    v.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let half = 0.5 * total;
+    let mut below = 0.0;
+    for (i, &(x, w)) in v.iter().enumerate() {
+        below += w;
+        if below > half * (1.0 + 1e-12) {
+            return Some(x);
+        }
+        if below >= half * (1.0 - 1e-12) {
+            // Balanced between this value and the next one with any weight.
+            let next = v[i + 1..].iter().find(|y| y.1 > 0.0).map_or(x, |y| y.0);
+            return Some(0.5 * (x + next));
+        }
+    }
+    v.last().map(|x| x.0)
+}
+
 /// Picks one candidate: those not below `bound` (with a tolerance for noise), the one closest to
 /// it; else the largest.
 pub fn choose_candidate(cands: &[f64], bound: Option<f64>, tol: f64) -> Option<f64> {
@@ -235,6 +261,27 @@ impl ScaleEstimate {
 mod tests {
     use super::*;
     use glam::DVec3;
+
+    #[test]
+    fn a_weighted_median_with_equal_weights_is_the_median_and_weight_pulls_it() {
+        for n in 1..8 {
+            let vals: Vec<f64> = (0..n).map(|i| ((i * 7) % n) as f64 * 1.5 - 2.0).collect();
+            let mut plain = vals.clone();
+            let mut weighted: Vec<(f64, f64)> = vals.iter().map(|&v| (v, 2.0)).collect();
+            assert_eq!(weighted_median(&mut weighted), median(&mut plain), "{n}");
+        }
+        // Ten light values below one heavy one: the heavy one wins.
+        let mut v: Vec<(f64, f64)> = (0..10).map(|i| (i as f64, 0.1)).collect();
+        v.push((50.0, 1.5));
+        assert_eq!(weighted_median(&mut v), Some(50.0));
+        assert_eq!(weighted_median(&mut []), None);
+        assert_eq!(weighted_median(&mut [(1.0, 0.0)]), None);
+        // A value with no weight does not count: the weights balance between 1 and 3.
+        assert_eq!(
+            weighted_median(&mut [(1.0, 1.0), (2.5, 0.0), (3.0, 1.0)]),
+            Some(2.0)
+        );
+    }
 
     #[test]
     fn triple_recovers_the_scale_of_a_tilted_triangle() {
