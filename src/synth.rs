@@ -19,9 +19,9 @@ pub struct View {
 /// The turn that stands a motion upright, its vertical axis on +y as the orbit camera expects
 /// (motion capture comes y-up or z-up): the world axis along which the figure is tallest over the
 /// frames (joint 0 the root), pointing the way the `trunk` joint is from the root over the
-/// frames (the root's bone carrying the most joints, [`trunk_joint`]: the spine), else to where
-/// most joints are above the root. (Counting joints alone turned a figure with fingers upside
-/// down: its hands, at the hips, carry thirty joints.)
+/// frames (the root's bone carrying the most joints, [`Skeleton::main_child`]: the spine), else
+/// to where most joints are above the root. (Counting joints alone turned a figure with fingers
+/// upside down: its hands, at the hips, carry thirty joints.)
 pub fn upright(frames: &[Vec<DVec3>], trunk: Option<usize>) -> DMat3 {
     let mut extent = [0.0f64; 3];
     let mut above = [0i64; 3];
@@ -67,16 +67,9 @@ pub fn upright(frames: &[Vec<DVec3>], trunk: Option<usize>) -> DMat3 {
     }
 }
 
-/// The bone from the root carrying the most joints (through zero-length joints): a body's spine.
-pub fn trunk_joint(skel: &Skeleton) -> Option<usize> {
-    skel.rigid_children(0)
-        .into_iter()
-        .max_by_key(|&c| skel.carried_by(c))
-}
-
 /// Turns a motion's frames (of `skel`'s joints) by [`upright`].
 pub fn stand_upright(skel: &Skeleton, frames: &mut [Vec<DVec3>]) {
-    let up = upright(frames, trunk_joint(skel));
+    let up = upright(frames, skel.main_child(0));
     frames.iter_mut().flatten().for_each(|p| *p = up * *p);
 }
 

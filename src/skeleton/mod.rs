@@ -164,6 +164,14 @@ impl Skeleton {
         out
     }
 
+    /// The bone leaving `joint` (through zero-length joints, [`Skeleton::rigid_children`]) that
+    /// carries the most joints: the way a chain goes on (from a body's root, its spine).
+    pub fn main_child(&self, joint: usize) -> Option<usize> {
+        self.rigid_children(joint)
+            .into_iter()
+            .max_by_key(|&c| self.carried_by(c))
+    }
+
     /// The bones (each named by its end joint): every joint but the root.
     pub fn bones(&self) -> impl Iterator<Item = usize> + '_ {
         (0..self.joints.len()).filter(|&j| self.joints[j].parent.is_some())

@@ -59,14 +59,6 @@ fn side_below(skel: &Skeleton, j: usize) -> Option<bool> {
     None
 }
 
-/// The child of `j` (through zero-length joints, [`Skeleton::rigid_children`]) carrying the
-/// most joints: the way a chain goes on.
-fn main_child(skel: &Skeleton, j: usize) -> Option<usize> {
-    skel.rigid_children(j)
-        .into_iter()
-        .max_by_key(|&c| skel.carried_by(c))
-}
-
 /// Every bone's direction in the standing pose, where the names and the tree say it (per joint,
 /// the bone ending there): the hips' offsets out to their sides, thighs and shins down, the
 /// bones below them forward; the trunk from the root to the chest (the first joint with bones
@@ -93,7 +85,7 @@ fn aims(skel: &Skeleton) -> Option<Vec<Option<DVec3>>> {
         aim[hip] = Some(side(left));
         let mut j = hip;
         let mut long = 0;
-        while let Some(c) = main_child(skel, j) {
+        while let Some(c) = skel.main_child(j) {
             long += 1;
             aim[c] = Some(if long <= 2 { -UP } else { foot_dir() });
             j = c;
@@ -125,7 +117,7 @@ fn aims(skel: &Skeleton) -> Option<Vec<Option<DVec3>>> {
             }
             return Some(aim);
         }
-        match main_child(skel, j) {
+        match skel.main_child(j) {
             Some(c) => {
                 aim[c] = Some(UP);
                 j = c;
