@@ -79,6 +79,33 @@ fn bundled_plugins_are_listed_and_shown() {
         .stdout(predicate::str::contains("Neck, Nose, HeadTop"));
 }
 
+/// `skeleton show` says which knees and elbows the priors know of, and where from: declared by
+/// a plugin, found in a BVH file's rest pose, or found in a standing pose built from the names
+/// when the rest pose shows none.
+#[test]
+fn skeleton_show_names_the_knees_and_elbows_and_where_they_come_from() {
+    let limits = |what: &str, want: &str| {
+        celcap()
+            .args(["skeleton", "show", what])
+            .assert()
+            .success()
+            .stdout(predicate::str::contains(format!("joint limits: {want}")));
+    };
+    limits(
+        "human",
+        "knees LeftKnee, RightKnee; elbows LeftElbow, RightElbow; declared",
+    );
+    limits(
+        "tests/data/dab.bvh",
+        "knees RightLeg, LeftLeg; elbows RightForeArm, LeftForeArm; found in the rest pose",
+    );
+    // A Rokoko-style hierarchy: every bone along its joint's x axis, no knee in its rest pose.
+    limits(
+        "tests/data/along_x.bvh",
+        "knees LeftLeg, RightLeg; elbows LeftForeArm, RightForeArm; found in a standing pose",
+    );
+}
+
 #[test]
 fn bvh_files_are_skeletons_even_without_a_good_motion() {
     for f in ["dab", "jumping_jacks", "zombie"] {

@@ -4,6 +4,7 @@ use clap::Subcommand;
 
 use crate::error::Result;
 use crate::skeleton::{find_plugin, list_plugins, Skeleton};
+use crate::solve::{prior, upright};
 
 #[derive(Debug, Subcommand)]
 pub enum SkeletonCmd {
@@ -161,6 +162,7 @@ pub fn describe(s: &Skeleton) -> String {
         );
     }
     let names = |v: &[usize]| v.iter().map(|&j| s.name(j)).collect::<Vec<_>>().join(", ");
+    let _ = writeln!(out, "joint limits: {}", joint_limits(s));
     let _ = writeln!(out, "contacts: {}", names(&s.contacts));
     let pairs: Vec<String> = s
         .mirror_pairs
@@ -170,4 +172,42 @@ pub fn describe(s: &Skeleton) -> String {
     let _ = writeln!(out, "left/right: {}", pairs.join(", "));
     let _ = writeln!(out, "click order: {}", names(&s.click_order));
     out
+}
+
+/// The knees and elbows the near/far inference's priors know of, and where they come from.
+fn joint_limits(s: &Skeleton) -> String {
+    let standing = upright::upright(s);
+    let read = standing.as_ref().unwrap_or(s);
+    let hinges = prior::hinges(read);
+    let joints = |knee: bool| {
+        let mut v: Vec<&str> = hinges
+            .iter()
+            .filter(|h| h.wedge.is_some() == knee)
+            .map(|h| s.name(h.joint))
+            .collect();
+        v.dedup();
+        v.join(", ")
+    };
+    let (knees, elbows) = (joints(true), joints(false));
+    if hinges.is_empty() {
+        return "none (no knee or elbow declared or found in the rest pose)".to_string();
+    }
+    let from = if s.joints.iter().any(|j| j.bend.is_some()) {
+        "declared"
+    } else if standing.is_some() {
+        "found in a standing pose built from the names, as the rest pose shows none"
+    } else {
+        "found in the rest pose"
+    };
+    let knees = if knees.is_empty() {
+        "none".to_string()
+    } else {
+        knees
+    };
+    let elbows = if elbows.is_empty() {
+        "none".to_string()
+    } else {
+        elbows
+    };
+    format!("knees {knees}; elbows {elbows}; {from}")
 }

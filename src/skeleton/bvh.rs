@@ -68,6 +68,33 @@ fn hierarchy_only(src: &str) -> String {
     )
 }
 
+/// Checks a line of the hierarchy the way bvh_anim reads it, one item per line: it takes the
+/// first tokens of a line and drops the rest, so `JOINT Spine { OFFSET 0 1 0` on one line gives
+/// a joint with no offset and the braces out of step, a skeleton of zero-length bones.
+fn hierarchy_line(line: &str) -> Result<(), String> {
+    let toks: Vec<&str> = line.split_whitespace().collect();
+    let want = match toks.first().copied() {
+        Some("ROOT") | Some("JOINT") => 2,
+        Some("End") => 2,
+        Some("{") | Some("}") | Some("HIERARCHY") | Some("MOTION") => 1,
+        Some("OFFSET") => 4,
+        _ => return Ok(()),
+    };
+    if toks.len() == want {
+        Ok(())
+    } else {
+        let what = match want {
+            1 => format!("'{}' must be alone on its line", toks[0]),
+            2 => format!("'{}' must have one word after it on its line", toks[0]),
+            _ => format!("'{}' must have three numbers after it on its line", toks[0]),
+        };
+        Err(format!(
+            "not a valid BVH file: {what} (a joint's name, each brace and each OFFSET on a line \
+             of its own)"
+        ))
+    }
+}
+
 /// Reads a BVH file from text. `id` names the skeleton (usually the file stem).
 pub fn parse(src: &str, id: &str) -> Result<BvhData, InputError> {
     if !src.trim_start().starts_with("HIERARCHY") {
@@ -84,6 +111,9 @@ pub fn parse(src: &str, id: &str) -> Result<BvhData, InputError> {
     // failure aborts the process (no panic to catch).
     let mut frames_declared: Option<(usize, usize)> = None;
     for (i, line) in src.lines().enumerate() {
+        if frames_declared.is_none() {
+            hierarchy_line(line).map_err(|e| InputError::new(e).at(Some(i + 1), None))?;
+        }
         let mut toks = line.split_whitespace();
         match toks.next() {
             Some("CHANNELS") => {
