@@ -128,11 +128,11 @@ fn aims(skel: &Skeleton) -> Option<Vec<Option<DVec3>>> {
 }
 
 /// Per joint, the turn of its bones from the rest pose to the standing pose: its parent's, then
-/// the turn that takes its bones (as the parent's turn leaves them) to their aims: two aims
-/// apart fix it (the frame of the one aimed most nearly up and the one most across it: that
-/// one's aim only fixes the turn about the first), aims in one direction fix
-/// the turn of their mean direction (the shortest). A zero-length joint turns with its parent
-/// (its bones are its parent's group).
+/// the turn that takes its bones (as the parent's turn leaves them) to their aims. Two aims
+/// apart fix it (the frame of the bone aimed most nearly up and of the one most across it, whose
+/// aim only fixes the turn about the first); aims all in one direction fix the shortest turn of
+/// their bones' mean direction. A zero-length joint turns with its parent (its bones are its
+/// parent's group).
 fn turns(skel: &Skeleton, aim: &[Option<DVec3>]) -> Vec<DMat3> {
     let mut turn = vec![DMat3::IDENTITY; skel.len()];
     for j in 0..skel.len() {
