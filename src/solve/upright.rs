@@ -47,6 +47,24 @@ pub fn upright(skel: &Skeleton) -> Option<Skeleton> {
     (!found_hinges(&out).0.is_empty()).then_some(out)
 }
 
+/// Words in the names of a leg's joints and of an arm's (lower case), any one in a chain.
+const LEG_WORDS: [&str; 9] = [
+    "leg", "knee", "thigh", "hip", "foot", "ankle", "shin", "calf", "toe",
+];
+const ARM_WORDS: [&str; 7] = [
+    "arm", "shoulder", "clavicle", "collar", "hand", "elbow", "wrist",
+];
+
+/// Whether a name in `j`'s subtree (itself included) has one of `words` in it.
+fn named_as(skel: &Skeleton, j: usize, words: &[&str]) -> bool {
+    (0..skel.len())
+        .filter(|&k| k == j || skel.is_descendant(k, j))
+        .any(|k| {
+            let n = skel.name(k).to_lowercase();
+            words.iter().any(|w| n.contains(w))
+        })
+}
+
 /// The side (left: true) the names in `j`'s subtree give, the nearest first.
 fn side_below(skel: &Skeleton, j: usize) -> Option<bool> {
     let mut queue = std::collections::VecDeque::from([j]);
@@ -68,14 +86,15 @@ fn aims(skel: &Skeleton) -> Option<Vec<Option<DVec3>>> {
     let mut aim: Vec<Option<DVec3>> = vec![None; skel.len()];
     let side = |left: bool| if left { LEFT } else { -LEFT };
     let members = skel.rigid_children(0);
-    // A leg is a chain below the root (nothing branching into two bones) on one side.
+    // A leg is a chain below the root (nothing branching into two bones) on one side, named as
+    // a leg somewhere along it (a tail or a tentacle is not stood on).
     let chain = |c: usize| {
         !(0..skel.len())
             .any(|k| (k == c || skel.is_descendant(k, c)) && skel.rigid_children(k).len() >= 2)
     };
     let legs: Vec<(usize, bool)> = members
         .iter()
-        .filter(|&&c| chain(c))
+        .filter(|&&c| chain(c) && named_as(skel, c, &LEG_WORDS))
         .filter_map(|&c| Some((c, side_below(skel, c)?)))
         .collect();
     if !(legs.iter().any(|l| l.1) && legs.iter().any(|l| !l.1)) {
@@ -108,7 +127,12 @@ fn aims(skel: &Skeleton) -> Option<Vec<Option<DVec3>>> {
         let chest = sides.contains(&Some(true)) && sides.contains(&Some(false));
         if chest {
             for (&c, s) in kids.iter().zip(&sides) {
-                let dir = s.map_or(UP, side);
+                // A side branch not named as an arm (a front leg, a wing) gets no aim.
+                let dir = match s {
+                    None => UP,
+                    Some(left) if named_as(skel, c, &ARM_WORDS) => side(*left),
+                    Some(_) => continue,
+                };
                 for (k, a) in aim.iter_mut().enumerate() {
                     if k == c || skel.is_descendant(k, c) {
                         *a = Some(dir);
@@ -258,6 +282,20 @@ mod tests {
                 assert!((dot(&up) - dot(&skel)).abs() < 1e-9);
             }
         }
+    }
+
+    #[test]
+    fn chains_not_named_as_legs_are_not_stood_on() {
+        let mut skel = along_x();
+        for j in 0..skel.len() {
+            let n = skel.joints[j]
+                .name
+                .replace("UpLeg", "Fin1")
+                .replace("Leg", "Fin2");
+            let n = n.replace("Foot", "Fin3").replace("ToeBase", "Fin4");
+            skel.joints[j].name = n;
+        }
+        assert!(upright(&skel).is_none());
     }
 
     #[test]
