@@ -228,17 +228,21 @@ fn turned_human(
     let rest = skel.rest_positions();
     let worlds = (0..n)
         .map(|f| {
-            let r = rot(f);
             let mut w = rest.clone();
-            for j in 0..skel.len() {
-                if skel.is_descendant(j, a) && j != a {
-                    w[j] = rest[a] + r * (rest[j] - rest[a]);
-                }
-            }
+            turn_below(&skel, &mut w, a, rot(f));
             w
         })
         .collect();
     (skel, worlds)
+}
+
+/// Turns the joints below joint `a` (not `a` itself) by `r` about `a`, in the positions `w`.
+fn turn_below(skel: &Skeleton, w: &mut [DVec3], a: usize, r: glam::DMat3) {
+    for j in 0..skel.len() {
+        if skel.is_descendant(j, a) && j != a {
+            w[j] = w[a] + r * (w[j] - w[a]);
+        }
+    }
 }
 
 /// A level orthographic view of the human plugin from `yaw`, 300 px per unit.
@@ -345,16 +349,14 @@ fn a_skeleton_along_its_joints_axes_still_has_knees_that_fold_backward() {
     let worlds: Vec<Vec<DVec3>> = (0..n)
         .map(|f| {
             let t = ((f as f64 - 20.0) / 40.0).clamp(0.0, 1.0);
-            let r = glam::DMat3::from_rotation_x(-(80f64).to_radians() * t);
-            (0..skel.len())
-                .map(|j| {
-                    if skel.is_descendant(j, knee) && j != knee {
-                        rest[knee] + r * (rest[j] - rest[knee])
-                    } else {
-                        rest[j]
-                    }
-                })
-                .collect()
+            let mut w = rest.clone();
+            turn_below(
+                &skel,
+                &mut w,
+                knee,
+                glam::DMat3::from_rotation_x(-(80f64).to_radians() * t),
+            );
+            w
         })
         .collect();
     let view = |yaw: f64| View {
@@ -451,11 +453,7 @@ fn the_fingers_of_a_hand_do_not_bias_the_estimated_scale() {
                 let a = skel.index_of(arm).unwrap();
                 let swing =
                     glam::DMat3::from_rotation_z(-sign * 1.2 * (std::f64::consts::PI * t).sin());
-                for j in 0..skel.len() {
-                    if skel.is_descendant(j, a) {
-                        w[j] = rest[a] + swing * (rest[j] - rest[a]);
-                    }
-                }
+                turn_below(&skel, &mut w, a, swing);
             }
             w.iter().map(|&p| turn * p).collect()
         })

@@ -179,6 +179,9 @@ fn joint_limits(s: &Skeleton) -> String {
     let standing = upright::upright(s);
     let read = standing.as_ref().unwrap_or(s);
     let hinges = prior::hinges(read);
+    if hinges.is_empty() {
+        return "none (no knee or elbow declared or found in the rest pose)".to_string();
+    }
     let joints = |knee: bool| {
         let mut v: Vec<&str> = hinges
             .iter()
@@ -186,12 +189,12 @@ fn joint_limits(s: &Skeleton) -> String {
             .map(|h| s.name(h.joint))
             .collect();
         v.dedup();
-        v.join(", ")
+        if v.is_empty() {
+            "none".to_string()
+        } else {
+            v.join(", ")
+        }
     };
-    let (knees, elbows) = (joints(true), joints(false));
-    if hinges.is_empty() {
-        return "none (no knee or elbow declared or found in the rest pose)".to_string();
-    }
     let from = if s.joints.iter().any(|j| j.bend.is_some()) {
         "declared"
     } else if standing.is_some() {
@@ -199,15 +202,5 @@ fn joint_limits(s: &Skeleton) -> String {
     } else {
         "found in the rest pose"
     };
-    let knees = if knees.is_empty() {
-        "none".to_string()
-    } else {
-        knees
-    };
-    let elbows = if elbows.is_empty() {
-        "none".to_string()
-    } else {
-        elbows
-    };
-    format!("knees {knees}; elbows {elbows}; {from}")
+    format!("knees {}; elbows {}; {from}", joints(true), joints(false))
 }
