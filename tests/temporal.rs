@@ -933,3 +933,37 @@ fn feet_planted_through_a_crouch_keep_their_depth_apart() {
         "the toes' depth apart off by 0.1 or more in {off} shots: {offs:?}"
     );
 }
+
+#[test]
+fn the_bones_of_a_rigid_group_near_the_picture_plane_take_their_depth_from_each_other() {
+    // Every bit given, 1 px: the depths left to find are magnitudes. The pelvis's spine bone and
+    // the chest's neck stand near the picture plane of a view a little from above, where their
+    // own foreshortening says little; the hips and the collar bones beside them say more.
+    // Mean depth error over the three views, in bone lengths: 0.019-0.021 over four draws of
+    // the noise, 0.031-0.035 with each bone's depth from its own drawing alone.
+    let (mut all, mut runs) = (0.0, 0);
+    for (yaw, seed) in [(30.0, 1), (60.0, 2), (90.0, 3)] {
+        let s = shot("dab.bvh", yaw, 1.0, seed, 200);
+        let o = SolveOptions {
+            pixels_per_unit: Some(s.view.pixels_per_unit),
+            ..Default::default()
+        };
+        let solved = solve_observations(&s.skel, &s.obs, &s.times, &o).unwrap();
+        let (mut sum, mut n) = (0.0, 0usize);
+        for name in ["Spine", "Neck", "LeftShoulder", "RightShoulder"] {
+            let j = s.skel.index_of(name).unwrap();
+            let p = s.skel.joints[j].parent.unwrap();
+            let r = s.skel.bone_length(j);
+            for (w, pose) in s.worlds.iter().zip(&solved.solution.poses) {
+                let t = |k: usize| to_view(&s.view, w[k]);
+                let got = pose.joints[j].unwrap() - pose.joints[p].unwrap();
+                sum += (got.z - (t(j).z - t(p).z)).abs() / r;
+                n += 1;
+            }
+        }
+        all += sum / n as f64;
+        runs += 1;
+    }
+    let mean = all / runs as f64;
+    assert!(mean < 0.026, "mean depth error {mean} of a bone length");
+}

@@ -20,6 +20,7 @@ pub mod infer;
 mod par;
 pub mod pipeline;
 pub mod prior;
+pub mod rigid;
 pub mod robust;
 pub mod root;
 pub mod scale;

@@ -35,6 +35,7 @@ use super::prior::{
     rigid_pair, trunk_bones, trunk_cost, wrong_side_cost, Handedness, Hinge, HingeTurn, Outward,
     Trunk,
 };
+use super::rigid;
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{
     estimate_noise, second_difference_power, second_difference_power_over, smooth_pair,
@@ -583,6 +584,11 @@ pub fn solve_shot_with_tracks(
         }
     });
     let mut outs: Vec<Option<BoneOut>> = outs.into_iter().map(OnceLock::into_inner).collect();
+    if noise > 0.0 {
+        for &p in &groups {
+            refine_rigid_group(input, &members[p], p, &mut outs, noise);
+        }
+    }
     for fl in held_contact_flips(
         input,
         tracks,
@@ -664,6 +670,60 @@ pub fn solve_shot_with_tracks(
     let mut sol = finish(input, poses, bits, proposed);
     sol.doubt = doubt;
     sol
+}
+
+/// The depths of the members of the sibling group at joint `p`, refined together frame by frame
+/// ([`super::rigid`]: the products of their depths the group's rigidity fixes), where every member
+/// is solved. Only a group of `p`'s own children: one reached through a zero-length joint (CMU's
+/// hips, its collar joints) turns at that joint. A user's bit keeps its side; a bone turned to
+/// the other side by the refinement is proposed on it.
+fn refine_rigid_group(
+    input: &ShotInput,
+    members: &[usize],
+    p: usize,
+    outs: &mut [Option<BoneOut>],
+    noise: f64,
+) {
+    let skel = input.skeleton;
+    if members.len() < 2 || members.iter().any(|&c| skel.joints[c].parent != Some(p)) {
+        return;
+    }
+    let nf = input.frames.len();
+    for f in 0..nf {
+        let group: Option<Vec<rigid::Member>> = members
+            .iter()
+            .map(|&c| {
+                let b = outs[c].as_ref()?.bone[f]?;
+                let bppu = input.scales_at(f).bone_ppu(skel, c);
+                Some(rigid::Member {
+                    offset: skel.joints[c].offset,
+                    drawn: b.truncate(),
+                    z: b.z,
+                    // Two clicks per bone.
+                    var: 2.0 * noise * noise / (bppu * bppu),
+                })
+            })
+            .collect();
+        let Some(group) = group else { continue };
+        let Some(z) = rigid::refine(&group) else {
+            continue;
+        };
+        for ((&c, m), mut zc) in members.iter().zip(&group).zip(z) {
+            let Some(o) = outs[c].as_mut() else { continue };
+            let user = input.frames[f].depth.get(c).copied().flatten();
+            if let Some(u) = user {
+                if u.sign() * zc < 0.0 {
+                    zc = 0.0;
+                }
+            } else if zc * m.z < 0.0 {
+                o.bits[f] = Some(Depth::from_dz(zc));
+            }
+            let r = skel.bone_length(c);
+            let v = m.drawn.extend(zc);
+            let l = v.length();
+            o.bone[f] = Some(if l > 1e-12 * r { v * (r / l) } else { v });
+        }
+    }
 }
 
 /// The stretches of bones on the chains between contacts to read the other way
