@@ -520,6 +520,7 @@ pub fn solve_shot_with_tracks(
                 trunk.as_ref(),
                 gain,
                 params.margins,
+                noise,
             ));
         }
         Piece::Frame(k) => {
@@ -685,7 +686,7 @@ fn refine_rigid_group(
     noise: f64,
 ) {
     let skel = input.skeleton;
-    if members.len() < 2 || members.iter().any(|&c| skel.joints[c].parent != Some(p)) {
+    if !own_group(skel, members, p) {
         return;
     }
     let nf = input.frames.len();
@@ -694,13 +695,11 @@ fn refine_rigid_group(
             .iter()
             .map(|&c| {
                 let b = outs[c].as_ref()?.bone[f]?;
-                let bppu = input.scales_at(f).bone_ppu(skel, c);
                 Some(rigid::Member {
                     offset: skel.joints[c].offset,
                     drawn: b.truncate(),
                     z: b.z,
-                    // Two clicks per bone.
-                    var: 2.0 * noise * noise / (bppu * bppu),
+                    var: drawn_var(input, c, f, noise),
                 })
             })
             .collect();
@@ -724,6 +723,20 @@ fn refine_rigid_group(
             o.bone[f] = Some(if l > 1e-12 * r { v * (r / l) } else { v });
         }
     }
+}
+
+/// Whether `members` (at least two) are bones of `p`'s own children, rigid with each other
+/// whatever the pose: not reached through a zero-length joint (CMU's hip and collar joints),
+/// which turns.
+fn own_group(skel: &Skeleton, members: &[usize], p: usize) -> bool {
+    members.len() >= 2 && members.iter().all(|&c| skel.joints[c].parent == Some(p))
+}
+
+/// The noise variance per coordinate of bone `j`'s drawn vector at frame f, in skeleton units
+/// (two clicks of `noise` pixels).
+fn drawn_var(input: &ShotInput, j: usize, f: usize, noise: f64) -> f64 {
+    let bppu = input.scales_at(f).bone_ppu(input.skeleton, j);
+    2.0 * noise * noise / (bppu * bppu)
 }
 
 /// The stretches of bones on the chains between contacts to read the other way
@@ -1396,6 +1409,7 @@ fn sibling_hints(
     trunk: Option<&Trunk>,
     gain: f64,
     margins: bool,
+    noise: f64,
 ) -> GroupHints {
     let skel = input.skeleton;
     let frames = input.frames;
@@ -1419,6 +1433,7 @@ fn sibling_hints(
             .map(|a| offsets.iter().map(|b| a.dot(*b)).collect())
             .collect();
         let handed = Handedness::new(&offsets);
+        let refine = noise > 0.0 && own_group(skel, &members, p);
         let drawn = |f: usize| -> Option<Vec<DVec2>> {
             members
                 .iter()
@@ -1478,6 +1493,24 @@ fn sibling_hints(
                 pats[f - s] = m;
                 for i in 0..k {
                     z[(f - s) * k + i] = pattern_sign(m, i) * a[i];
+                }
+                // Their magnitudes refined together, as the pattern signs them (the inference's
+                // course of the group's depths is then less noisy near the picture plane).
+                if refine {
+                    let group: Vec<rigid::Member> = (0..k)
+                        .map(|i| rigid::Member {
+                            offset: offsets[i],
+                            drawn: d[i],
+                            z: z[(f - s) * k + i],
+                            var: drawn_var(input, members[i], f, noise),
+                        })
+                        .collect();
+                    for (i, zi) in rigid::refine(&group).into_iter().flatten().enumerate() {
+                        let at = &mut z[(f - s) * k + i];
+                        if zi * *at >= 0.0 {
+                            *at = zi;
+                        }
+                    }
                 }
                 fixed[f - s] = best.2.map(Depth::from_dz);
                 // The group's mirror image, unless it is flat, is not a pose of it.
