@@ -24,99 +24,118 @@ pub struct Member {
 /// picture plane (its noise, `|d| s / |z|`, is not taken as endless at the plane).
 pub const OWN_FLOOR: f64 = 0.05;
 
-/// Gauss-Newton steps.
-const STEPS: usize = 4;
+/// Gauss-Newton steps (ten seeds of the accuracy benchmark at 1 px: 2, 3 and 4 steps give the
+/// same to 0.05 mm).
+const STEPS: usize = 2;
+
+/// The most members a group is refined with (a joint's rigid children beyond these are left out
+/// by the caller).
+pub const MAX_MEMBERS: usize = 6;
 
 /// The members' depths minimising
 /// `sum_i (z_i - zhat_i)^2 / v_i + sum_{i<j} (z_i z_j - p_ij)^2 / v_ij`,
 /// with `zhat_i` a member's own depth, `v_i = s_i^2 d_i^2 / max(zhat_i^2, (0.05 r_i)^2)` its
 /// noise, `p_ij = o_i . o_j - d_i . d_j` and `v_ij = (s_i^2 + s_j^2) (d_i^2 + d_j^2) / 2`. From
 /// the members' own depths (their sides as chosen; a product's sign follows them), a few
-/// Gauss-Newton steps. `None` when a step cannot be taken (no noise, a degenerate group):
-/// the members' own depths stand.
-pub fn refine(members: &[Member]) -> Option<Vec<f64>> {
+/// Gauss-Newton steps, written to `z` (one per member). `false`, and `z` left alone, when a step
+/// cannot be taken (no noise, fewer than two or more than [`MAX_MEMBERS`] members, a degenerate
+/// group): the members' own depths stand.
+pub fn refine(members: &[Member], z: &mut [f64]) -> bool {
     let k = members.len();
-    if k < 2 {
-        return None;
+    if !(2..=MAX_MEMBERS).contains(&k) || z.len() < k {
+        return false;
     }
-    let own_var: Vec<f64> = members
-        .iter()
-        .map(|m| {
-            let r2 = m.offset.length_squared();
-            m.var * m.drawn.length_squared() / (m.z * m.z).max(OWN_FLOOR * OWN_FLOOR * r2)
-        })
-        .collect();
-    if own_var.iter().any(|v| !(v.is_finite() && *v > 0.0)) {
-        return None;
+    let mut own = [0.0; MAX_MEMBERS];
+    for (w, m) in own.iter_mut().zip(members) {
+        let r2 = m.offset.length_squared();
+        let v = m.var * m.drawn.length_squared() / (m.z * m.z).max(OWN_FLOOR * OWN_FLOOR * r2);
+        if !(v.is_finite() && v > 0.0) {
+            return false;
+        }
+        *w = 1.0 / v;
     }
-    let mut z: Vec<f64> = members.iter().map(|m| m.z).collect();
+    // Per pair: the product the rigidity fixes and its weight (0: no say).
+    let mut want = [[0.0; MAX_MEMBERS]; MAX_MEMBERS];
+    let mut weight = [[0.0; MAX_MEMBERS]; MAX_MEMBERS];
+    for i in 0..k {
+        for j in i + 1..k {
+            let (a, b) = (&members[i], &members[j]);
+            want[i][j] = a.offset.dot(b.offset) - a.drawn.dot(b.drawn);
+            let v = 0.5 * (a.var + b.var) * (a.drawn.length_squared() + b.drawn.length_squared());
+            if v.is_finite() && v > 0.0 {
+                weight[i][j] = 1.0 / v;
+            }
+        }
+    }
+    let mut x = [0.0; MAX_MEMBERS];
+    for (x, m) in x.iter_mut().zip(members) {
+        *x = m.z;
+    }
     for _ in 0..STEPS {
-        let mut g = vec![0.0; k];
-        let mut h = vec![0.0; k * k];
+        let mut g = [0.0; MAX_MEMBERS];
+        let mut h = [[0.0; MAX_MEMBERS]; MAX_MEMBERS];
         for i in 0..k {
-            g[i] = (z[i] - members[i].z) / own_var[i];
-            h[i * k + i] = 1.0 / own_var[i];
+            g[i] = (x[i] - members[i].z) * own[i];
+            h[i][i] = own[i];
         }
         for i in 0..k {
             for j in i + 1..k {
-                let (a, b) = (&members[i], &members[j]);
-                let want = a.offset.dot(b.offset) - a.drawn.dot(b.drawn);
-                let v =
-                    0.5 * (a.var + b.var) * (a.drawn.length_squared() + b.drawn.length_squared());
-                if !(v.is_finite() && v > 0.0) {
-                    continue;
-                }
-                let res = z[i] * z[j] - want;
-                g[i] += res * z[j] / v;
-                g[j] += res * z[i] / v;
-                h[i * k + i] += z[j] * z[j] / v;
-                h[j * k + j] += z[i] * z[i] / v;
-                h[i * k + j] += z[i] * z[j] / v;
-                h[j * k + i] += z[i] * z[j] / v;
+                let w = weight[i][j];
+                let res = (x[i] * x[j] - want[i][j]) * w;
+                g[i] += res * x[j];
+                g[j] += res * x[i];
+                h[i][i] += x[j] * x[j] * w;
+                h[j][j] += x[i] * x[i] * w;
+                h[i][j] += x[i] * x[j] * w;
             }
         }
-        let step = cholesky_solve(&mut h, g, k)?;
-        for (zi, s) in z.iter_mut().zip(step) {
-            *zi -= s;
+        if !cholesky_solve(&mut h, &mut g, k) {
+            return false;
+        }
+        for (x, s) in x.iter_mut().zip(g).take(k) {
+            *x -= s;
         }
     }
-    z.iter().all(|v| v.is_finite()).then_some(z)
+    if x[..k].iter().any(|v| !v.is_finite()) {
+        return false;
+    }
+    z[..k].copy_from_slice(&x[..k]);
+    true
 }
 
-/// Solves `h x = b` for a symmetric positive definite `k x k` matrix (row-major, overwritten by
-/// its Cholesky factor); `None` if it is not positive definite.
-fn cholesky_solve(h: &mut [f64], mut b: Vec<f64>, k: usize) -> Option<Vec<f64>> {
+/// Solves `h x = b` in place of `b` for the symmetric positive definite leading `k x k` block of
+/// `h` (its upper triangle read, its lower one overwritten by the Cholesky factor); `false` if it
+/// is not positive definite.
+fn cholesky_solve(
+    h: &mut [[f64; MAX_MEMBERS]; MAX_MEMBERS],
+    b: &mut [f64; MAX_MEMBERS],
+    k: usize,
+) -> bool {
     for c in 0..k {
-        let mut d = h[c * k + c];
-        for p in 0..c {
-            d -= h[c * k + p] * h[c * k + p];
-        }
+        let d = h[c][c] - h[c][..c].iter().map(|v| v * v).sum::<f64>();
         if !(d > 0.0 && d.is_finite()) {
-            return None;
+            return false;
         }
         let d = d.sqrt();
-        h[c * k + c] = d;
+        h[c][c] = d;
         for r in c + 1..k {
-            let mut v = h[r * k + c];
-            for p in 0..c {
-                v -= h[r * k + p] * h[c * k + p];
-            }
-            h[r * k + c] = v / d;
+            let dot: f64 = h[r][..c].iter().zip(&h[c][..c]).map(|(a, b)| a * b).sum();
+            h[r][c] = (h[c][r] - dot) / d;
         }
     }
     for r in 0..k {
         for p in 0..r {
-            b[r] -= h[r * k + p] * b[p];
+            b[r] -= h[r][p] * b[p];
         }
-        b[r] /= h[r * k + r];
+        b[r] /= h[r][r];
     }
     for r in (0..k).rev() {
         for p in r + 1..k {
-            b[r] -= h[p * k + r] * b[p];
+            b[r] -= h[p][r] * b[p];
         }
-        b[r] /= h[r * k + r];
+        b[r] /= h[r][r];
     }
-    Some(b)
+    true
 }
 
 #[cfg(test)]
@@ -155,7 +174,8 @@ mod tests {
         let exact = pelvis(rot);
         let mut noisy = exact.clone();
         noisy[2].z += 0.02;
-        let z = refine(&noisy).unwrap();
+        let mut z = vec![0.0; 3];
+        assert!(refine(&noisy, &mut z));
         let before = (noisy[2].z - exact[2].z).abs();
         let after = (z[2] - exact[2].z).abs();
         assert!(after < 0.3 * before, "{before} -> {after}: {z:?}");
@@ -167,9 +187,11 @@ mod tests {
     #[test]
     fn without_noise_or_siblings_nothing_is_refined() {
         let exact = pelvis(DMat3::IDENTITY);
-        assert!(refine(&exact[..1]).is_none());
+        let mut z = vec![7.0; 3];
+        assert!(!refine(&exact[..1], &mut z));
         let silent: Vec<Member> = exact.iter().map(|m| Member { var: 0.0, ..*m }).collect();
-        assert!(refine(&silent).is_none());
+        assert!(!refine(&silent, &mut z));
+        assert_eq!(z, vec![7.0; 3]);
     }
 
     proptest! {
@@ -177,7 +199,8 @@ mod tests {
         fn an_exact_group_is_kept(yaw in -3.1f64..3.1, pitch in -1.2f64..1.2, roll in -1.0f64..1.0) {
             let rot = DMat3::from_euler(glam::EulerRot::YXZ, yaw, pitch, roll);
             let exact = pelvis(rot);
-            let z = refine(&exact).unwrap();
+            let mut z = vec![0.0; 3];
+            prop_assert!(refine(&exact, &mut z));
             for (a, m) in z.iter().zip(&exact) {
                 prop_assert!((a - m.z).abs() < 1e-9, "{a} against {}", m.z);
             }

@@ -690,25 +690,27 @@ fn refine_rigid_group(
         return;
     }
     let nf = input.frames.len();
+    let mut group: Vec<rigid::Member> = Vec::with_capacity(members.len());
+    let mut z = [0.0; rigid::MAX_MEMBERS];
     for f in 0..nf {
-        let group: Option<Vec<rigid::Member>> = members
-            .iter()
-            .map(|&c| {
-                let b = outs[c].as_ref()?.bone[f]?;
-                Some(rigid::Member {
-                    offset: skel.joints[c].offset,
-                    drawn: b.truncate(),
-                    z: b.z,
-                    var: drawn_var(input, c, f, noise),
-                })
-            })
-            .collect();
-        let Some(group) = group else { continue };
-        let Some(z) = rigid::refine(&group) else {
+        group.clear();
+        for &c in members {
+            let Some(b) = outs[c].as_ref().and_then(|o| o.bone[f]) else {
+                break;
+            };
+            group.push(rigid::Member {
+                offset: skel.joints[c].offset,
+                drawn: b.truncate(),
+                z: b.z,
+                var: drawn_var(input, c, f, noise),
+            });
+        }
+        if group.len() < members.len() || !rigid::refine(&group, &mut z) {
             continue;
-        };
-        for ((&c, m), mut zc) in members.iter().zip(&group).zip(z) {
+        }
+        for ((&c, m), &zc) in members.iter().zip(&group).zip(&z) {
             let Some(o) = outs[c].as_mut() else { continue };
+            let mut zc = zc;
             let user = input.frames[f].depth.get(c).copied().flatten();
             if let Some(u) = user {
                 if u.sign() * zc < 0.0 {
@@ -1401,6 +1403,7 @@ fn pattern_sign(m: usize, i: usize) -> f64 {
 /// group is rarely all in the picture plane at once, where a single bone often is).
 /// The groups are those at the joints `at`; `drawings` holds every member's [`bone_drawings`]
 /// (by joint).
+#[allow(clippy::too_many_arguments)]
 fn sibling_hints(
     input: &ShotInput,
     drawings: &[&[Option<(DVec2, DVec2)>]],
@@ -1434,6 +1437,8 @@ fn sibling_hints(
             .collect();
         let handed = Handedness::new(&offsets);
         let refine = noise > 0.0 && own_group(skel, &members, p);
+        let mut group: Vec<rigid::Member> = Vec::with_capacity(k);
+        let mut refined = [0.0; rigid::MAX_MEMBERS];
         let drawn = |f: usize| -> Option<Vec<DVec2>> {
             members
                 .iter()
@@ -1497,18 +1502,18 @@ fn sibling_hints(
                 // Their magnitudes refined together, as the pattern signs them (the inference's
                 // course of the group's depths is then less noisy near the picture plane).
                 if refine {
-                    let group: Vec<rigid::Member> = (0..k)
-                        .map(|i| rigid::Member {
-                            offset: offsets[i],
-                            drawn: d[i],
-                            z: z[(f - s) * k + i],
-                            var: drawn_var(input, members[i], f, noise),
-                        })
-                        .collect();
-                    for (i, zi) in rigid::refine(&group).into_iter().flatten().enumerate() {
-                        let at = &mut z[(f - s) * k + i];
-                        if zi * *at >= 0.0 {
-                            *at = zi;
+                    group.clear();
+                    group.extend((0..k).map(|i| rigid::Member {
+                        offset: offsets[i],
+                        drawn: d[i],
+                        z: z[(f - s) * k + i],
+                        var: drawn_var(input, members[i], f, noise),
+                    }));
+                    if rigid::refine(&group, &mut refined) {
+                        for (at, &zi) in z[(f - s) * k..(f - s + 1) * k].iter_mut().zip(&refined) {
+                            if zi * *at >= 0.0 {
+                                *at = zi;
+                            }
                         }
                     }
                 }
