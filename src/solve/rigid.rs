@@ -25,8 +25,9 @@ pub struct Member {
 pub const OWN_FLOOR: f64 = 0.05;
 
 /// Gauss-Newton steps (ten seeds of the accuracy benchmark at 1 px: 2, 3 and 4 steps give the
-/// same to 0.05 mm).
-const STEPS: usize = 2;
+/// same to 0.05 mm, but with two the bundled demo's neck in its first frame is off by more than
+/// the demo test allows: from a start far from the answer two steps are not enough).
+const STEPS: usize = 4;
 
 /// The most members a group is refined with (a joint's rigid children beyond these are left out
 /// by the caller).
