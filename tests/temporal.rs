@@ -967,3 +967,51 @@ fn the_bones_of_a_rigid_group_near_the_picture_plane_take_their_depth_from_each_
     let mean = all / runs as f64;
     assert!(mean < 0.026, "mean depth error {mean} of a bone length");
 }
+
+/// Animation on twos: each drawing shown for two frames, each frame clicked on its own with 1 px
+/// noise, the first frame's bits given. The two frames of a drawing are solved as one (the same
+/// pose for both) wherever the motion steps from drawing to drawing by clearly more than the
+/// noise (here 84-86 % of the drawings; not where the figure is nearly still), and the answer
+/// stays near the truth (jumping_jacks from 45 and 135 degrees, three seeds: 38.1 mm, against
+/// 39.0 with every frame solved on its own; on the accuracy benchmark's motions on twos the gain
+/// is larger, `docs/accuracy.md`).
+#[test]
+fn a_shot_on_twos_is_solved_one_drawing_at_a_time() {
+    let s = shot("jumping_jacks.bvh", 0.0, 0.0, 1, 400);
+    let (mut errors, mut shares) = (Vec::new(), Vec::new());
+    for yaw in [45.0, 135.0] {
+        let view = View {
+            camera: OrbitCamera::new(yaw, 10.0),
+            ..s.view
+        };
+        // Every other frame of the capture (30 fps), each shown twice: 15 drawings a second.
+        let worlds: Vec<Vec<DVec3>> = s
+            .worlds
+            .iter()
+            .step_by(2)
+            .flat_map(|w| [w.clone(), w.clone()])
+            .collect();
+        for seed in 1..=3 {
+            let (_, solved) = solve_from_first_bits(&s.skel, &worlds, &view, 1.0, seed);
+            let poses = &solved.solution.poses;
+            let same = (0..poses.len() / 2)
+                .filter(|k| poses[2 * k] == poses[2 * k + 1])
+                .count();
+            shares.push(same as f64 / (poses.len() / 2) as f64);
+            let on = Shot {
+                skel: s.skel.clone(),
+                worlds: worlds.clone(),
+                obs: Vec::new(),
+                times: Vec::new(),
+                view,
+            };
+            errors.push(mean_error(&on, poses));
+        }
+    }
+    assert!(
+        shares.iter().all(|&s| s > 0.75),
+        "drawings solved as one: {shares:?}"
+    );
+    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
+    assert!(mean < 42.0, "on twos: {mean} mm ({errors:?})");
+}

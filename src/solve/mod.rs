@@ -16,6 +16,7 @@ pub mod camera;
 pub mod contact;
 pub mod depth_fit;
 pub mod frame;
+pub mod holds;
 pub mod infer;
 mod par;
 pub mod pipeline;

@@ -6,6 +6,7 @@ use std::sync::OnceLock;
 
 use glam::DVec2;
 
+use super::holds::{expand, held_runs, merge, merge_times};
 use super::par::run_graph;
 use super::robust::{bone_bound, combine, misfit, triple_median_of};
 use super::root::RootPlan;
@@ -179,13 +180,26 @@ pub fn bridge_gaps(
 
 /// [`solve_observations`] on `frames`; `clicked` are the clicks as given, which the click noise,
 /// the first scale estimate and the check for exact clicks read (a bridged stretch is smoother
-/// than clicks, and not rigid).
+/// than clicks, and not rigid). Held drawings ([`super::holds`]) in clicks that are not exact
+/// are solved as one frame each.
 fn solve_clicks(
     skeleton: &Skeleton,
     frames: &[FrameObs],
     clicked: &[FrameObs],
     times: &[f64],
     options: &SolveOptions,
+) -> Option<Solved> {
+    solve_clicks_held(skeleton, frames, clicked, times, options, true)
+}
+
+/// [`solve_clicks`], looking for held drawings when `holds`.
+fn solve_clicks_held(
+    skeleton: &Skeleton,
+    frames: &[FrameObs],
+    clicked: &[FrameObs],
+    times: &[f64],
+    options: &SolveOptions,
+    holds: bool,
 ) -> Option<Solved> {
     let user_smoothing = options.smoothing.filter(|s| s.is_finite() && *s >= 0.0);
     let scales_and_fit = || {
@@ -236,6 +250,24 @@ fn solve_clicks(
             }
         }
     };
+    if holds && smoothing > 0.0 {
+        let runs = held_runs(clicked, smoothing);
+        if runs.len() < clicked.len() {
+            // The merged frames' clicks are less noisy: their noise, exactness and scale are
+            // worked out again on them.
+            let nj = skeleton.len();
+            let mut solved = solve_clicks_held(
+                skeleton,
+                &merge(frames, &runs, nj),
+                &merge(clicked, &runs, nj),
+                &merge_times(times, &runs),
+                options,
+                false,
+            )?;
+            solved.solution = expand(solved.solution, &runs, clicked);
+            return Some(solved);
+        }
+    }
     let params = TemporalParams {
         margins: options.doubts,
         ..TemporalParams::new(smoothing)
