@@ -969,12 +969,11 @@ fn the_bones_of_a_rigid_group_near_the_picture_plane_take_their_depth_from_each_
 }
 
 /// Animation on twos: each drawing shown for two frames, each frame clicked on its own with 1 px
-/// noise, the first frame's bits given. The two frames of a drawing are solved as one (the same
-/// pose for both) wherever the motion steps from drawing to drawing by clearly more than the
-/// noise (here 84-86 % of the drawings; not where the figure is nearly still), and the answer
-/// stays near the truth (jumping_jacks from 45 and 135 degrees, three seeds: 38.1 mm, against
-/// 39.0 with every frame solved on its own; on the accuracy benchmark's motions on twos the gain
-/// is larger, `docs/accuracy.md`).
+/// noise, the first frame's bits and the scale given. The two frames of a drawing are solved as
+/// one (the same pose for both) wherever the motion steps from drawing to drawing by clearly more
+/// than the noise (here 84-86 % of the drawings; not where the figure is nearly still), and the
+/// answer is nearer the truth (jumping_jacks from 45 and 135 degrees, three seeds: 31.8 mm,
+/// against 36.5 with every frame solved on its own).
 #[test]
 fn a_shot_on_twos_is_solved_one_drawing_at_a_time() {
     let s = shot("jumping_jacks.bvh", 0.0, 0.0, 1, 400);
@@ -992,7 +991,20 @@ fn a_shot_on_twos_is_solved_one_drawing_at_a_time() {
             .flat_map(|w| [w.clone(), w.clone()])
             .collect();
         for seed in 1..=3 {
-            let (_, solved) = solve_from_first_bits(&s.skel, &worlds, &view, 1.0, seed);
+            let mut rng = Rng::new(seed);
+            let mut obs: Vec<FrameObs> = worlds
+                .iter()
+                .map(|w| observe(&s.skel, w, &view, 1.0, &mut rng))
+                .collect();
+            for o in obs.iter_mut().skip(1) {
+                o.depth.iter_mut().for_each(|d| *d = None);
+            }
+            let times: Vec<f64> = (0..worlds.len()).map(|f| f as f64 / 24.0).collect();
+            let given = SolveOptions {
+                pixels_per_unit: Some(view.pixels_per_unit),
+                ..Default::default()
+            };
+            let solved = solve_observations(&s.skel, &obs, &times, &given).unwrap();
             let poses = &solved.solution.poses;
             let same = (0..poses.len() / 2)
                 .filter(|k| poses[2 * k] == poses[2 * k + 1])
@@ -1008,10 +1020,10 @@ fn a_shot_on_twos_is_solved_one_drawing_at_a_time() {
             errors.push(mean_error(&on, poses));
         }
     }
+    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
     assert!(
         shares.iter().all(|&s| s > 0.75),
         "drawings solved as one: {shares:?}"
     );
-    let mean = errors.iter().sum::<f64>() / errors.len() as f64;
-    assert!(mean < 42.0, "on twos: {mean} mm ({errors:?})");
+    assert!(mean < 34.0, "on twos: {mean} mm ({errors:?})");
 }

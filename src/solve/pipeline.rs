@@ -253,18 +253,37 @@ fn solve_clicks_held(
     if holds && smoothing > 0.0 {
         let runs = held_runs(clicked, smoothing);
         if runs.len() < clicked.len() {
-            // The merged frames' clicks are less noisy: their noise, exactness and scale are
-            // worked out again on them.
+            // The scale as the frames say it, each on its own: the bound is the longest a bone
+            // is drawn, and fewer frames reach it less often (on threes, one view's estimate
+            // 15 % off).
+            let shot_ppu = if options.pixels_per_unit.is_none() {
+                let xy_gain = TemporalParams::new(smoothing).xy_gain;
+                track_scale(
+                    skeleton,
+                    frames,
+                    &smoothed(skeleton, frames, smoothing, xy_gain),
+                )
+                .or(estimate.pixels_per_unit)
+            } else {
+                None
+            };
+            let merged_options = SolveOptions {
+                pixels_per_unit: options.pixels_per_unit.or(shot_ppu),
+                ..options.clone()
+            };
             let nj = skeleton.len();
             let mut solved = solve_clicks_held(
                 skeleton,
                 &merge(frames, &runs, nj),
                 &merge(clicked, &runs, nj),
                 &merge_times(times, &runs),
-                options,
+                &merged_options,
                 false,
             )?;
             solved.solution = expand(solved.solution, &runs, clicked);
+            if shot_ppu.is_some() {
+                solved.estimate.pixels_per_unit = shot_ppu;
+            }
             return Some(solved);
         }
     }
@@ -273,18 +292,13 @@ fn solve_clicks_held(
         ..TemporalParams::new(smoothing)
     };
     let (tracks, scales) = if smoothing > 0.0 {
-        let Smoothed {
-            tracks,
-            per_bone,
-            scale_tracks,
-        } = smoothed(skeleton, frames, smoothing, params.xy_gain);
-        let smooth = |f: usize, j: usize| {
-            smoothed_click(frames, f, (j > 0).then(|| scale_tracks[j].as_slice()))
-        };
+        let sm = smoothed(skeleton, frames, smoothing, params.xy_gain);
         // What the shot says about its scale, robust to the noise (reported even when the user
         // gave one, which wins).
-        let bound = combine(&per_bone, None);
-        let ppu = triple_median_of(skeleton, frames.len(), smooth, bound).or(bound);
+        let ppu = track_scale(skeleton, frames, &sm);
+        let Smoothed {
+            tracks, per_bone, ..
+        } = sm;
         estimate.pixels_per_unit = ppu.or(estimate.pixels_per_unit);
         let ppu = options.pixels_per_unit.or(estimate.pixels_per_unit)?;
         for (si, seg) in skeleton.segments.iter().enumerate() {
@@ -321,6 +335,16 @@ fn solve_clicks_held(
         estimate,
         smoothing,
     })
+}
+
+/// The scale (pixels per unit) the smoothed clicks of [`smoothed`] say, robust to the noise: the
+/// rigid triangles' weighted median, else the bones' bound.
+fn track_scale(skeleton: &Skeleton, frames: &[FrameObs], sm: &Smoothed) -> Option<f64> {
+    let smooth = |f: usize, j: usize| {
+        smoothed_click(frames, f, (j > 0).then(|| sm.scale_tracks[j].as_slice()))
+    };
+    let bound = combine(&sm.per_bone, None);
+    triple_median_of(skeleton, frames.len(), smooth, bound).or(bound)
 }
 
 /// A piece of [`smoothed`].
