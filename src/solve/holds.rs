@@ -18,13 +18,13 @@
 use glam::DVec2;
 
 use super::shot::ShotSolution;
-use super::FrameObs;
+use super::{Depth, FrameObs};
 
 /// Frames are one drawing when the mean squared difference of their clicks is below this many
 /// times what two clicks of one drawing differ by on average (`4 s^2` for a noise of `s` pixels
 /// per coordinate). With some 25 joints the mean of a held pair's differences is within 20 % of
 /// `4 s^2`. On the accuracy benchmark (1 px, first-frame bits, scale given; ten seeds on ones,
-/// four on twos and threes, `--hold N`): 1.0 34.62 / 35.39 / 35.82 mm, 1.25 34.02 / 35.36 /
+/// four on twos and threes, `--hold N`; before [`HOLD_STEP`]): 1.0 34.62 / 35.39 / 35.82 mm, 1.25 34.02 / 35.36 /
 /// 35.82, 1.5 33.98 / 35.61 / 36.23, 2 34.36 / 35.90 / 36.66, 3 34.51 / 36.87 / 36.88 (without
 /// merging 34.70 / 42.14 / 47.54).
 pub const HOLD_RATIO: f64 = 1.5;
@@ -45,19 +45,19 @@ pub const HOLD_MIN_JOINTS: usize = 3;
 
 /// The frames as runs `start..end` of one drawing each, in order and covering every frame (a
 /// frame on its own is a run of one), for clicks with a noise of `noise_px` pixels per coordinate.
-/// Frames whose user bits differ (both set, not the same) are never one drawing. With no noise
-/// every frame is a run of its own.
+/// Frames whose user bits differ (both set, not the same: anywhere in the run) are never one
+/// drawing. With no noise every frame is a run of its own.
 pub fn held_runs(frames: &[FrameObs], noise_px: f64) -> Vec<(usize, usize)> {
     let n = frames.len();
     let limit = HOLD_RATIO * 4.0 * noise_px * noise_px;
-    let same = |a: &FrameObs, b: &FrameObs| -> bool {
-        let bits_agree = a
-            .depth
-            .iter()
-            .zip(&b.depth)
-            .all(|(x, y)| x.is_none() || y.is_none() || x == y);
-        bits_agree
-            && difference(a, b).is_some_and(|(d, count)| count >= HOLD_MIN_JOINTS && d < limit)
+    let same = |a: &FrameObs, b: &FrameObs| {
+        difference(a, b).is_some_and(|(d, count)| count >= HOLD_MIN_JOINTS && d < limit)
+    };
+    // A frame's bits agree with the bits set so far in a run.
+    let agree = |bits: &[Option<Depth>], f: &FrameObs| {
+        bits.iter()
+            .zip(&f.depth)
+            .all(|(x, y)| x.is_none() || y.is_none() || x == y)
     };
     // A step into or out of a drawing: frames apart by clearly more than the noise (or with
     // nothing to compare).
@@ -68,11 +68,16 @@ pub fn held_runs(frames: &[FrameObs], noise_px: f64) -> Vec<(usize, usize)> {
     let mut start = 0;
     while start < n {
         let mut end = start + 1;
+        let mut bits = frames[start].depth.clone();
         if limit > 0.0 && limit.is_finite() {
             while end < n
                 && same(&frames[start], &frames[end])
                 && same(&frames[end - 1], &frames[end])
+                && agree(&bits, &frames[end])
             {
+                for (b, d) in bits.iter_mut().zip(&frames[end].depth) {
+                    *b = b.or(*d);
+                }
                 end += 1;
             }
         }
@@ -161,8 +166,8 @@ pub fn expand(merged: ShotSolution, runs: &[(usize, usize)], frames: &[FrameObs]
             out.proposed.push(
                 (0..merged.bits[k].len())
                     .map(|j| {
-                        let own = frame.depth.get(j).copied().flatten().is_some();
-                        !own && (merged.proposed[k][j] || b - a > 1)
+                        let set = |f: &FrameObs| f.depth.get(j).copied().flatten().is_some();
+                        !set(frame) && (merged.proposed[k][j] || frames[a..b].iter().any(set))
                     })
                     .collect(),
             );
@@ -178,7 +183,6 @@ pub fn expand(merged: ShotSolution, runs: &[(usize, usize)], frames: &[FrameObs]
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::solve::Depth;
 
     fn frame(points: &[(f64, f64)]) -> FrameObs {
         FrameObs {
@@ -232,6 +236,14 @@ mod tests {
         assert_eq!(held_runs(&frames, 1.0), vec![(0, 1), (1, 2)]);
         frames[1].depth[1] = None;
         assert_eq!(held_runs(&frames, 1.0), vec![(0, 2)]);
+        // Bits that disagree two frames apart, neither on the run's first frame, then a step.
+        let mut frames = vec![frame(&[(0.0, 0.0), (1.0, 0.0), (2.0, 0.0)]); 4];
+        frames[1].depth[1] = Some(Depth::Near);
+        frames[3].depth[1] = Some(Depth::Far);
+        frames.push(frame(&[(9.0, 0.0), (10.0, 0.0), (11.0, 0.0)]));
+        assert_eq!(held_runs(&frames, 1.0).len(), 5);
+        frames[3].depth[1] = Some(Depth::Near);
+        assert_eq!(held_runs(&frames, 1.0), vec![(0, 4), (4, 5)]);
     }
 
     #[test]
