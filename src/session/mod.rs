@@ -130,17 +130,41 @@ impl Session {
     /// The observations of one frame, in-betweens included (see [`observations`](Self::observations)).
     pub fn observation(&self, frame: usize) -> FrameObs {
         let keys = inbetween::joint_keys(&self.file, &self.skeleton);
-        self.observation_with(frame, &keys)
+        let start = self
+            .file
+            .source
+            .picture_starts(frame + 1)
+            .get(frame)
+            .copied()
+            .unwrap_or(frame);
+        self.observation_with(frame, start, &keys)
     }
 
-    fn observation_with(&self, frame: usize, keys: &[inbetween::JointKeys]) -> FrameObs {
+    /// Frame `frame`'s observations; `start` is the first frame of the picture shown on it.
+    fn observation_with(
+        &self,
+        frame: usize,
+        start: usize,
+        keys: &[inbetween::JointKeys],
+    ) -> FrameObs {
         let mut o = self.own_observation(frame);
         if self.file.is_key(frame) {
             return o;
         }
+        // A held picture: its later frames show the drawing of its first.
+        let held = (start < frame).then(|| self.observation_with(start, start, keys));
         for (j, k) in keys.iter().enumerate() {
             if o.points[j].is_some() || self.own_mark_hides(frame, j) {
                 continue;
+            }
+            if let Some(h) = &held {
+                if h.points[j].is_some() || self.own_mark_hides(start, j) {
+                    o.points[j] = h.points[j];
+                    if o.depth[j].is_none() {
+                        o.depth[j] = h.depth[j];
+                    }
+                    continue;
+                }
             }
             if let Some((p, d)) = k.at(frame, self.file.interpolation) {
                 o.points[j] = Some(p);
@@ -163,11 +187,14 @@ impl Session {
     /// The observations of every frame: key frames give their own marks; any other frame its own
     /// marks where it has them and, for the other joints, positions interpolated between the
     /// key frames around it that have the joint (linear or spline per the file's
-    /// `interpolation`), with the near/far bit of the nearer key.
+    /// `interpolation`), with the near/far bit of the nearer key. A frame that shows a held
+    /// picture after its first frame (the source's `hold`, `holds`) takes, for a joint it has no
+    /// mark of its own for, what the picture's first frame shows: the drawing does not move.
     pub fn observations(&self) -> Vec<FrameObs> {
         let keys = inbetween::joint_keys(&self.file, &self.skeleton);
+        let starts = self.file.source.picture_starts(self.frame_count);
         (0..self.frame_count)
-            .map(|f| self.observation_with(f, &keys))
+            .map(|f| self.observation_with(f, starts[f], &keys))
             .collect()
     }
 
@@ -379,6 +406,40 @@ mod tests {
         assert_eq!(o.points[0], Some(DVec2::ZERO));
         assert!(o.points[1].is_none());
         assert_eq!(s.observation(3).points[0], Some(DVec2::new(50.0, 25.0)));
+    }
+
+    /// On twos, a frame showing the second half of a held picture shows its first frame's
+    /// drawing: the key's marks, or the in-between of the picture's first frame.
+    #[test]
+    fn a_held_picture_shows_its_first_frames_joints() {
+        let source = FrameSource {
+            frames: Some("frames".into()),
+            hold: 2,
+            holds: std::collections::BTreeMap::from([(1, 3)]),
+            ..FrameSource::default()
+        };
+        // Pictures start at frames 0, 2 (held for 3), 5, 7, 9.
+        assert_eq!(
+            source.picture_starts(10),
+            vec![0, 0, 2, 2, 2, 5, 5, 7, 7, 9]
+        );
+        assert_eq!(FrameSource::default().picture_starts(3), vec![0, 1, 2]);
+        let file = SessionFile::new("human", source);
+        let mut s = Session::new(file, load_skeleton("human").unwrap(), 10);
+        click(&mut s, 0, "Hips", 100.0, 50.0, Some(Depth::Near));
+        click(&mut s, 9, "Hips", 190.0, 50.0, None);
+        s.apply(s.file.edit_interpolation(Interpolation::Linear));
+        let obs = s.observations();
+        let u = |f: usize| obs[f].points[0].unwrap().x;
+        assert_eq!((u(0), u(1)), (100.0, 100.0));
+        assert_eq!(obs[1].depth[0], Some(Depth::Near));
+        // Picture 1 (frames 2-4) is the in-between of frame 2; picture 2 that of frame 5.
+        assert_eq!((u(2), u(3), u(4)), (120.0, 120.0, 120.0));
+        assert_eq!((u(5), u(6)), (150.0, 150.0));
+        assert_eq!(s.observation(6).points[0], obs[6].points[0]);
+        // A mark of its own on a held frame wins.
+        click(&mut s, 3, "Hips", 0.0, 0.0, None);
+        assert_eq!(s.observation(3).points[0], Some(DVec2::ZERO));
     }
 
     /// A bit can be given where the joint is placed: not on an in-between (it takes its keys'),

@@ -55,6 +55,32 @@ pub struct FrameSource {
     pub holds: BTreeMap<usize, usize>,
 }
 
+impl FrameSource {
+    /// For each of the first `n` frames, the first frame of the picture shown on it (itself when
+    /// the picture is not held, or with no pictures).
+    pub fn picture_starts(&self, n: usize) -> Vec<usize> {
+        let mut out: Vec<usize> = (0..n).collect();
+        if self.frames.is_none() {
+            return out;
+        }
+        let (mut at, mut picture) = (0usize, 0usize);
+        while at < n {
+            let len = self
+                .holds
+                .get(&picture)
+                .copied()
+                .unwrap_or(self.hold)
+                .max(1);
+            for s in out.iter_mut().take((at + len).min(n)).skip(at) {
+                *s = at;
+            }
+            at += len;
+            picture += 1;
+        }
+        out
+    }
+}
+
 impl Default for FrameSource {
     /// No pictures, 24 fps, every drawing shown once.
     fn default() -> Self {
