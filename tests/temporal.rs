@@ -263,6 +263,18 @@ fn solve_from_first_bits(
     noise: f64,
     seed: u64,
 ) -> (Vec<Vec<Option<Depth>>>, celcap::solve::Solved) {
+    solve_from_first_bits_with(skel, worlds, view, noise, seed, &SolveOptions::default())
+}
+
+/// [`solve_from_first_bits`] with the solve's `options`.
+fn solve_from_first_bits_with(
+    skel: &Skeleton,
+    worlds: &[Vec<DVec3>],
+    view: &View,
+    noise: f64,
+    seed: u64,
+    options: &SolveOptions,
+) -> (Vec<Vec<Option<Depth>>>, celcap::solve::Solved) {
     let mut rng = Rng::new(seed);
     let mut obs: Vec<FrameObs> = worlds
         .iter()
@@ -273,7 +285,7 @@ fn solve_from_first_bits(
         o.depth.iter_mut().for_each(|d| *d = None);
     }
     let times: Vec<f64> = (0..worlds.len()).map(|f| f as f64 / 24.0).collect();
-    let solved = solve_observations(skel, &obs, &times, &SolveOptions::default()).unwrap();
+    let solved = solve_observations(skel, &obs, &times, options).unwrap();
     (truth, solved)
 }
 
@@ -991,20 +1003,12 @@ fn a_shot_on_twos_is_solved_one_drawing_at_a_time() {
             .flat_map(|w| [w.clone(), w.clone()])
             .collect();
         for seed in 1..=3 {
-            let mut rng = Rng::new(seed);
-            let mut obs: Vec<FrameObs> = worlds
-                .iter()
-                .map(|w| observe(&s.skel, w, &view, 1.0, &mut rng))
-                .collect();
-            for o in obs.iter_mut().skip(1) {
-                o.depth.iter_mut().for_each(|d| *d = None);
-            }
-            let times: Vec<f64> = (0..worlds.len()).map(|f| f as f64 / 24.0).collect();
             let given = SolveOptions {
                 pixels_per_unit: Some(view.pixels_per_unit),
                 ..Default::default()
             };
-            let solved = solve_observations(&s.skel, &obs, &times, &given).unwrap();
+            let (_, solved) =
+                solve_from_first_bits_with(&s.skel, &worlds, &view, 1.0, seed, &given);
             let poses = &solved.solution.poses;
             let same = (0..poses.len() / 2)
                 .filter(|k| poses[2 * k] == poses[2 * k + 1])

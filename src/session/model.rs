@@ -56,6 +56,16 @@ pub struct FrameSource {
 }
 
 impl FrameSource {
+    /// The number of frames picture `picture` (0-based) is shown for: its `holds` entry, else
+    /// `hold`; at least 1.
+    pub fn shown_for(&self, picture: usize) -> usize {
+        self.holds
+            .get(&picture)
+            .copied()
+            .unwrap_or(self.hold)
+            .max(1)
+    }
+
     /// For each of the first `n` frames, the first frame of the picture shown on it (itself when
     /// the picture is not held, or with no pictures).
     pub fn picture_starts(&self, n: usize) -> Vec<usize> {
@@ -65,12 +75,7 @@ impl FrameSource {
         }
         let (mut at, mut picture) = (0usize, 0usize);
         while at < n {
-            let len = self
-                .holds
-                .get(&picture)
-                .copied()
-                .unwrap_or(self.hold)
-                .max(1);
+            let len = self.shown_for(picture);
             for s in out.iter_mut().take((at + len).min(n)).skip(at) {
                 *s = at;
             }

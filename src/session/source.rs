@@ -27,7 +27,7 @@ impl FramePictures {
         let mut at = 0usize;
         for i in 0..pictures.len() {
             starts.push(at);
-            at += source.holds.get(&i).copied().unwrap_or(source.hold).max(1);
+            at += source.shown_for(i);
         }
         FramePictures {
             pictures,

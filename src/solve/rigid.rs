@@ -29,8 +29,8 @@ pub const OWN_FLOOR: f64 = 0.05;
 /// the demo test allows: from a start far from the answer two steps are not enough).
 const STEPS: usize = 4;
 
-/// The most members a group is refined with (a joint's rigid children beyond these are left out
-/// by the caller).
+/// The most members a group is refined with ([`refine`] leaves a larger group's own depths as
+/// they are).
 pub const MAX_MEMBERS: usize = 6;
 
 /// The members' depths minimising
