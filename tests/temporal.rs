@@ -1031,3 +1031,56 @@ fn a_shot_on_twos_is_solved_one_drawing_at_a_time() {
     );
     assert!(mean < 34.0, "on twos: {mean} mm ({errors:?})");
 }
+
+/// The human plugin turning round on the spot, seen at 1 px with the first frame's bits only. Its
+/// pelvis is flat (the hips and the spine leave the root in one plane), so the pelvis's mirror
+/// image is a pose of it too and no handedness tells the two apart: the feet do, where the body
+/// is seen from the side. From 110 and 290 degrees the turn ends side-on and is followed through
+/// (without the feet 5 of those 12 shots ended mirrored); from 20 and 200 it ends some 20 to 40
+/// degrees from facing the camera or away, where the feet point along the line of sight in
+/// both readings, and 2 of 6 shots end mirrored either way.
+#[test]
+fn a_flat_pelvis_turning_round_is_followed_where_the_feet_are_seen_from_the_side() {
+    let skel = celcap::skeleton::registry::load_skeleton("human").unwrap();
+    let rest = skel.rest_positions();
+    let n = 72;
+    // Still for 12 frames, then a turn of 200 degrees about the vertical (y) in 48 frames.
+    let worlds: Vec<Vec<DVec3>> = (0..n)
+        .map(|f| {
+            let t = ((f as f64 - 12.0) / 48.0).clamp(0.0, 1.0);
+            let turn = glam::DMat3::from_rotation_y((200f64).to_radians() * t);
+            rest.iter().map(|&p| turn * (p - rest[0])).collect()
+        })
+        .collect();
+    let pelvis: Vec<usize> = ["Spine", "LeftHip", "RightHip"]
+        .iter()
+        .map(|j| skel.index_of(j).unwrap())
+        .collect();
+    let mut misses = Vec::new();
+    for yaw in [20.0, 110.0, 200.0, 290.0] {
+        let view = View {
+            camera: OrbitCamera::new(yaw, 10.0),
+            pixels_per_unit: 500.0 / skel.rest_span(),
+            center: DVec2::new(960.0, 540.0),
+        };
+        for seed in 1..=6 {
+            let (truth, solved) = solve_from_first_bits(&skel, &worlds, &view, 1.0, seed);
+            // The pelvis read mirrored in the last frames is 24 of 24 wrong.
+            let wrong = (n - 8..n)
+                .flat_map(|f| pelvis.iter().map(move |&j| (f, j)))
+                .filter(|&(f, j)| solved.solution.bits[f][j] != truth[f][j].unwrap())
+                .count();
+            if wrong > 4 {
+                misses.push((yaw, seed, wrong));
+            }
+        }
+    }
+    let side_on = misses
+        .iter()
+        .filter(|m| m.0 == 110.0 || m.0 == 290.0)
+        .count();
+    assert!(
+        side_on == 0 && misses.len() <= 4,
+        "(yaw, seed, wrong bits): {misses:?}"
+    );
+}

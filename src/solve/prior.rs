@@ -19,6 +19,7 @@
 
 use glam::{DMat3, DVec2, DVec3};
 
+use super::frame::bone_depth;
 use crate::skeleton::Skeleton;
 
 /// A hinge prior on one lower bone.
@@ -808,10 +809,121 @@ impl Handedness {
 /// left out, 0.3, 3 and 30 all gave 40.3: where it tells at all it tells clearly.
 pub const HANDED_WEIGHT: f64 = 3.0;
 
+/// The feet of a skeleton's legs: below each knee's ankle (a [`Hinge`] with a wedge), its longest
+/// bone across the shin ([`found_hinges`]'s foot: a fair part of the shin's length).
+pub fn feet(skel: &Skeleton, hinges: &[Hinge]) -> Vec<usize> {
+    hinges
+        .iter()
+        .filter(|h| h.wedge.is_some())
+        .filter_map(|h| {
+            let shin = skel.joints[h.lower].offset.normalize_or_zero();
+            skel.children(h.lower)
+                .filter(|&t| {
+                    let dir = skel.joints[t].offset.normalize_or_zero();
+                    skel.bone_length(t) >= 0.25 * skel.bone_length(h.lower)
+                        && dir.dot(shin).abs() < 0.7
+                })
+                .max_by(|&a, &b| skel.bone_length(a).total_cmp(&skel.bone_length(b)))
+        })
+        .collect()
+}
+
+/// What the feet say of a flat rigid group's side. A pelvis whose hips and spine leave the root
+/// in one plane (the human and cartoon plugins', many capture skeletons') has no [`Handedness`]:
+/// its mirror image through the picture plane is a pose of it too, turned the other way, so a
+/// body turning round is read as turning back as readily as through. The two readings' forward
+/// directions (the rest forward carried by each reading's turn) have opposite parts in the
+/// picture, and the feet below point forward: a reading costs when neither of a foot's own two
+/// readings points its way ([`wrong_side_cost`] of the better cosine, at [`FEET_MARGIN`]). Seen
+/// from the front or the back the forward is along the line of sight and both readings agree
+/// with the feet alike; from the side they tell.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FeetForward {
+    /// The group's [`rigid_pair`] (joints) and their indices among the group's members.
+    pair: (usize, usize),
+    at: [usize; 2],
+    /// The feet below the group (bones, by end joint).
+    feet: Vec<usize>,
+    /// The body's forward (rest coordinates, unit).
+    front: DVec3,
+    /// The unit of the costs: the pair's lengths' product, times [`FEET_WEIGHT`].
+    unit: f64,
+}
+
+impl FeetForward {
+    /// For the group of `members` (bones, by end joint) leaving `joint`, with the skeleton's
+    /// `feet` and the body's `front`: `None` without a rigid pair among the members or a foot
+    /// below the joint.
+    pub fn new(
+        skel: &Skeleton,
+        joint: usize,
+        members: &[usize],
+        feet: &[usize],
+        front: DVec3,
+    ) -> Option<FeetForward> {
+        let pair = rigid_pair(skel, joint)?;
+        let a = members.iter().position(|&c| c == pair.0)?;
+        let b = members.iter().position(|&c| c == pair.1)?;
+        let feet: Vec<usize> = feet
+            .iter()
+            .copied()
+            .filter(|&t| skel.is_descendant(t, joint))
+            .collect();
+        let unit = FEET_WEIGHT * skel.bone_length(pair.0) * skel.bone_length(pair.1);
+        (!feet.is_empty() && unit > 0.0 && unit.is_finite()).then_some(FeetForward {
+            pair,
+            at: [a, b],
+            feet,
+            front,
+            unit,
+        })
+    }
+
+    /// The costs of the group's two readings: `drawn` and `z` its members' drawn vectors and
+    /// depths in the first (the second negates the depths), `foot(t)` foot bone t's drawn
+    /// vector where it is drawn.
+    pub fn costs(
+        &self,
+        skel: &Skeleton,
+        drawn: &[DVec2],
+        z: &[f64],
+        foot: impl Fn(usize) -> Option<DVec2>,
+    ) -> [f64; 2] {
+        let mut out = [0.0; 2];
+        let [a, b] = self.at;
+        for (cost, sign) in out.iter_mut().zip([1.0, -1.0]) {
+            let va = DVec3::new(drawn[a].x, drawn[a].y, sign * z[a]);
+            let vb = DVec3::new(drawn[b].x, drawn[b].y, sign * z[b]);
+            let Some(rot) = frame_rotation(skel, self.pair, va, vb) else {
+                continue;
+            };
+            let forward = rot * self.front;
+            for &t in &self.feet {
+                let Some(q) = foot(t) else { continue };
+                let depth = bone_depth(skel.bone_length(t), q.length()).0;
+                let c = reading_cos(q, depth, forward);
+                *cost += self.unit * wrong_side_cost(c[0].max(c[1]), FEET_MARGIN);
+            }
+        }
+        out
+    }
+}
+
+/// Weight of [`FeetForward`]. On the accuracy benchmark's motions with their pelvises made flat
+/// (the spine's and the hips' rest offsets put in one plane; four seeds, 1 px, first-frame bits):
+/// without it 88.2 mm, weight 0.3 42.8, 1 and 3 42.4.
+pub const FEET_WEIGHT: f64 = 1.0;
+
+/// How far behind the body's forward a foot may point before [`FeetForward`] costs (the cosine
+/// below `-FEET_MARGIN`). Same measure as [`FEET_WEIGHT`]: margin 0.3 43.3 mm, 0 42.4, -0.3 (a
+/// foot turned out by more than 72 degrees costs) 43.3.
+pub const FEET_MARGIN: f64 = 0.0;
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::skeleton::registry::load_skeleton;
+    use std::f64::consts::FRAC_PI_2;
 
     #[test]
     fn a_rigid_group_that_is_not_flat_costs_in_its_mirror_image_only() {
@@ -949,6 +1061,49 @@ mod tests {
         let thigh = DVec3::new(0.0, -0.2, 0.98);
         let c = fold(knee, glam::DVec2::new(0.0, -0.2), 0.98, thigh, 12.0);
         assert_eq!(c, [0.0; 2]);
+    }
+
+    #[test]
+    fn the_feet_say_which_way_a_flat_pelvis_faces_from_the_side_only() {
+        let skel = load_skeleton("human").unwrap();
+        let hips = skel.index_of("Hips").unwrap();
+        let members = skel.rigid_children(hips);
+        assert!(Handedness::new(
+            &members
+                .iter()
+                .map(|&c| skel.joints[c].offset)
+                .collect::<Vec<_>>()
+        )
+        .is_none());
+        let found = feet(&skel, &hinges(&skel));
+        let names: Vec<&str> = found.iter().map(|&t| skel.name(t)).collect();
+        assert_eq!(names, ["LeftToe", "RightToe"]);
+        let front = trunk_bones(&skel, &hinges(&skel)).unwrap().front;
+        let ff = FeetForward::new(&skel, hips, &members, &found, front).unwrap();
+        let reading = |turn: DMat3| {
+            let v: Vec<DVec3> = members
+                .iter()
+                .map(|&c| turn * skel.joints[c].offset)
+                .collect();
+            let drawn: Vec<DVec2> = v.iter().map(|v| v.truncate()).collect();
+            let z: Vec<f64> = v.iter().map(|v| v.z).collect();
+            let foot = |t: usize| Some((turn * skel.joints[t].offset).truncate());
+            ff.costs(&skel, &drawn, &z, foot)
+        };
+        // Side on (facing +x): the mirror image faces -x, away from where the toes point.
+        let side = reading(DMat3::from_rotation_y(FRAC_PI_2));
+        assert!(side[0] == 0.0 && side[1] > 0.01, "{side:?}");
+        // From the front the two readings face the camera alike (the pelvis in the plane).
+        assert_eq!(reading(DMat3::IDENTITY), [0.0, 0.0]);
+        // Without the feet drawn, nothing is said.
+        let turned = DMat3::from_rotation_y(FRAC_PI_2);
+        let v: Vec<DVec3> = members
+            .iter()
+            .map(|&c| turned * skel.joints[c].offset)
+            .collect();
+        let drawn: Vec<DVec2> = v.iter().map(|v| v.truncate()).collect();
+        let z: Vec<f64> = v.iter().map(|v| v.z).collect();
+        assert_eq!(ff.costs(&skel, &drawn, &z, |_| None), [0.0, 0.0]);
     }
 
     #[test]

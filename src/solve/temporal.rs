@@ -31,9 +31,9 @@ use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, 
 use super::infer::{infer, OrderWeights};
 use super::par::{map_chunks, run_graph};
 use super::prior::{
-    crossing_cost, frame_rotation, hinges, pair_misfit, reading_cos, rest_dir, rest_frames,
-    rigid_pair, trunk_bones, trunk_cost, wrong_side_cost, Handedness, Hinge, HingeTurn, Outward,
-    Trunk,
+    crossing_cost, feet, frame_rotation, hinges, pair_misfit, reading_cos, rest_dir, rest_frames,
+    rigid_pair, trunk_bones, trunk_cost, wrong_side_cost, FeetForward, Handedness, Hinge,
+    HingeTurn, Outward, Trunk,
 };
 use super::rigid;
 use super::shot::{finish, ShotInput, ShotSolution};
@@ -430,6 +430,7 @@ pub fn solve_shot_with_tracks(
         .map(|j| hinges.iter().find(|h| h.joint == j))
         .collect();
     let body = BodyFrames::new(skel, &groups);
+    let feet = feet(skel, &hinges);
     let rest_cands: Vec<Vec<usize>> = (0..nj).map(|j| rest_frames(skel, j)).collect();
     // A group's stiff members read the frames above it (never its own).
     let group_frames: Vec<Vec<usize>> = groups
@@ -469,6 +470,7 @@ pub fn solve_shot_with_tracks(
             Piece::Drawing(_) | Piece::Root => Vec::new(),
             Piece::Group(g) => members[groups[g]]
                 .iter()
+                .chain(feet.iter())
                 .filter_map(|&c| index(Piece::Drawing(c)))
                 .chain(frame_pieces(&group_frames[g]))
                 .collect(),
@@ -521,6 +523,7 @@ pub fn solve_shot_with_tracks(
                 gain,
                 params.margins,
                 noise,
+                &feet,
             ));
         }
         Piece::Frame(k) => {
@@ -1402,7 +1405,8 @@ fn pattern_sign(m: usize, i: usize) -> f64 {
 /// mirror image is left to the inference over time, on the stacked depths of all of them (a
 /// group is rarely all in the picture plane at once, where a single bone often is).
 /// The groups are those at the joints `at`; `drawings` holds every member's [`bone_drawings`]
-/// (by joint).
+/// and every foot's (by joint; `feet` the skeleton's [`feet`], for a flat group's
+/// [`FeetForward`]).
 #[allow(clippy::too_many_arguments)]
 fn sibling_hints(
     input: &ShotInput,
@@ -1413,6 +1417,7 @@ fn sibling_hints(
     gain: f64,
     margins: bool,
     noise: f64,
+    feet: &[usize],
 ) -> GroupHints {
     let skel = input.skeleton;
     let frames = input.frames;
@@ -1436,6 +1441,11 @@ fn sibling_hints(
             .map(|a| offsets.iter().map(|b| a.dot(*b)).collect())
             .collect();
         let handed = Handedness::new(&offsets);
+        // A flat group's side from the feet below it.
+        let feet_forward = handed
+            .is_none()
+            .then(|| FeetForward::new(skel, p, &members, feet, trunk?.front))
+            .flatten();
         let refine = noise > 0.0 && own_group(skel, &members, p);
         let mut group: Vec<rigid::Member> = Vec::with_capacity(k);
         let mut refined = [0.0; rigid::MAX_MEMBERS];
@@ -1524,6 +1534,9 @@ fn sibling_hints(
                         .members
                         .map(|i| DVec3::new(d[i].x, d[i].y, z[(f - s) * k + i]));
                     prior[f - s] = h.costs(v);
+                } else if let Some(ff) = &feet_forward {
+                    let foot = |t: usize| drawings.get(t)?.get(f).copied().flatten().map(|x| x.1);
+                    prior[f - s] = ff.costs(skel, &d, &z[(f - s) * k..(f - s + 1) * k], foot);
                 }
             }
             if fixed.iter().all(|b| b.is_none()) {
