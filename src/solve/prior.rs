@@ -214,15 +214,9 @@ pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
             if rest[c].dot(ln) < reach - 0.15 * span {
                 continue;
             }
-            // A foot, not a thumb: a fair part of the shin's length, across it.
-            let foot = skel.children(c).find_map(|t| {
+            let foot = foot_below(skel, c, long).map(|t| {
                 let ft = skel.joints[t].offset;
-                let across = ft - ft.dot(ln) * ln;
-                (skel.bone_length(t) >= 0.25 * l.length()
-                    && ft.normalize().dot(ln).abs() < 0.7
-                    && across.length() > 0.0
-                    && !skel.children(t).any(long))
-                .then(|| across.normalize())
+                (ft - ft.dot(ln) * ln).normalize()
             });
             // Below the knee, the shin and its foot end the chain (a collar bone's "foot", the
             // upper arm, goes on to the forearm).
@@ -335,6 +329,22 @@ pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
         }
     }
     (out, Some(forward))
+}
+
+/// The foot below the ankle at the end of the shin `ankle` (the bone ending there), when there
+/// is one: a fair part of the shin's length, across it (not a thumb, nor the shin's own line),
+/// ending the chain (no `long` bone below it).
+fn foot_below(skel: &Skeleton, ankle: usize, long: impl Fn(usize) -> bool) -> Option<usize> {
+    let shin = skel.joints[ankle].offset;
+    let ln = shin.normalize_or_zero();
+    skel.children(ankle).find(|&t| {
+        let ft = skel.joints[t].offset;
+        let across = ft - ft.dot(ln) * ln;
+        skel.bone_length(t) >= 0.25 * shin.length()
+            && ft.normalize().dot(ln).abs() < 0.7
+            && across.length() > 0.0
+            && !skel.children(t).any(&long)
+    })
 }
 
 /// A leg found by [`found_hinges`]: the knee, the shin's rest direction (unit), the foot's
@@ -809,22 +819,15 @@ impl Handedness {
 /// left out, 0.3, 3 and 30 all gave 40.3: where it tells at all it tells clearly.
 pub const HANDED_WEIGHT: f64 = 3.0;
 
-/// The feet of a skeleton's legs: below each knee's ankle (a [`Hinge`] with a wedge), its longest
-/// bone across the shin ([`found_hinges`]'s foot: a fair part of the shin's length).
+/// The feet of a skeleton's legs: below each knee's ankle (a [`Hinge`] with a wedge), the foot
+/// [`found_hinges`] takes the body's forward from.
 pub fn feet(skel: &Skeleton, hinges: &[Hinge]) -> Vec<usize> {
+    let span = skel.rest_span();
+    let long = |j: usize| skel.bone_length(j) >= 0.08 * span;
     hinges
         .iter()
         .filter(|h| h.wedge.is_some())
-        .filter_map(|h| {
-            let shin = skel.joints[h.lower].offset.normalize_or_zero();
-            skel.children(h.lower)
-                .filter(|&t| {
-                    let dir = skel.joints[t].offset.normalize_or_zero();
-                    skel.bone_length(t) >= 0.25 * skel.bone_length(h.lower)
-                        && dir.dot(shin).abs() < 0.7
-                })
-                .max_by(|&a, &b| skel.bone_length(a).total_cmp(&skel.bone_length(b)))
-        })
+        .filter_map(|h| foot_below(skel, h.lower, long))
         .collect()
 }
 
