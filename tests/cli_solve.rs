@@ -416,3 +416,36 @@ fn the_accuracy_benchmark_holds_drawings_on_twos() {
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--hold"));
 }
+
+/// `bench-accuracy --flat-pelvis`: the motion played on its skeleton with the bones leaving the
+/// root put in one plane (as the human plugin's pelvis is: no handedness). Seen from the side the
+/// feet still say which way the pelvis faces, and the solve stays near the one on the skeleton
+/// as captured (41 mm against 40; without the feet the flat zombie from 90 degrees read its
+/// pelvis mirrored for hundreds of frames: 137 mm).
+#[test]
+fn a_flat_pelvis_seen_from_the_side_is_solved_about_as_well_as_the_captured_one() {
+    let run = |flat: bool| {
+        let mut args = vec![
+            "--noise",
+            "1",
+            "--bits",
+            "first",
+            "--scale",
+            "given",
+            "--yaw",
+            "90",
+            "--seed",
+            "1",
+            "tests/data/zombie.bvh",
+        ];
+        if flat {
+            args.push("--flat-pelvis");
+        }
+        bench_mean(&bench_accuracy(&args))
+    };
+    let (captured, flat) = (run(false), run(true));
+    assert!(
+        flat < 1.25 * captured,
+        "flat {flat} mm, captured {captured} mm"
+    );
+}

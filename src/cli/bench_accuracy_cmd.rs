@@ -15,7 +15,9 @@ use glam::{DVec2, DVec3};
 use crate::error::{InputError, Result};
 use crate::formats::read_text;
 use crate::skeleton::bvh::{self, BvhData, Channel};
+use crate::skeleton::Skeleton;
 use crate::solve::ask::most_doubtful;
+use crate::solve::prior::hinges;
 use crate::solve::{solve_observations, Depth, FrameObs, OrbitCamera, SolveOptions};
 use crate::synth::{observe, stand_upright, to_view, Rng, View};
 
@@ -80,6 +82,12 @@ pub struct BenchAccuracyArgs {
     /// frame clicked on its own
     #[arg(long, default_value_t = 1)]
     pub hold: usize,
+    /// Put the bones leaving the root (the hips and the spine's first segment) in one plane
+    /// across the body's forward, as the human and cartoon plugins' and many capture
+    /// skeletons' are (such a pelvis has no handedness); the motion is played on the changed
+    /// skeleton
+    #[arg(long)]
+    pub flat_pelvis: bool,
 }
 
 /// A motion resampled to `fps`: channel values interpolated linearly (angles the short way).
@@ -135,6 +143,19 @@ fn cut_joints(
         .collect();
     data.skeleton = cut;
     Ok((data, worlds))
+}
+
+/// [`BenchAccuracyArgs::flat_pelvis`]: the root's rigid children's rest offsets without their
+/// part along the body's forward (from the feet of the rest pose).
+fn flatten_pelvis(skel: &mut Skeleton) -> std::result::Result<(), InputError> {
+    let forward = hinges(skel).iter().find_map(|h| h.front).ok_or_else(|| {
+        InputError::new("--flat-pelvis: no legs with feet found to say which way the body faces")
+    })?;
+    for c in skel.rigid_children(0) {
+        let o = skel.joints[c].offset;
+        skel.joints[c].offset = o - o.dot(forward) * forward;
+    }
+    Ok(())
 }
 
 /// Errors of one run.
@@ -323,7 +344,10 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
     for path in &files {
         let src = read_text(path)?;
         let stem = path.file_stem().and_then(|s| s.to_str()).unwrap_or("bvh");
-        let data = bvh::parse(&src, stem).map_err(|e| e.in_file(path))?;
+        let mut data = bvh::parse(&src, stem).map_err(|e| e.in_file(path))?;
+        if a.flat_pelvis {
+            flatten_pelvis(&mut data.skeleton).map_err(|e| e.in_file(path))?;
+        }
         // Stood upright: the views turn the figure about its vertical axis.
         let mut worlds: Vec<Vec<DVec3>> = resample(&data, a.fps / a.hold as f64)
             .into_iter()

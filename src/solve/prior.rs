@@ -831,15 +831,16 @@ pub fn feet(skel: &Skeleton, hinges: &[Hinge]) -> Vec<usize> {
         .collect()
 }
 
-/// What the feet say of a flat rigid group's side. A pelvis whose hips and spine leave the root
-/// in one plane (the human and cartoon plugins', many capture skeletons') has no [`Handedness`]:
+/// What the feet say of a rigid group's side. A pelvis whose hips and spine leave the root in
+/// one plane (the human and cartoon plugins', many capture skeletons') has no [`Handedness`]:
 /// its mirror image through the picture plane is a pose of it too, turned the other way, so a
-/// body turning round is read as turning back as readily as through. The two readings' forward
-/// directions (the rest forward carried by each reading's turn) have opposite parts in the
-/// picture, and the feet below point forward: a reading costs when neither of a foot's own two
-/// readings points its way ([`wrong_side_cost`] of the better cosine, at [`FEET_MARGIN`]). Seen
-/// from the front or the back the forward is along the line of sight and both readings agree
-/// with the feet alike; from the side they tell.
+/// body turning round is read as turning back as readily as through; a pelvis nearly flat has
+/// a handedness that tells little. The two readings' forward directions (the rest forward
+/// carried by each reading's turn) have opposite parts in the picture, and the feet below point
+/// forward: a reading costs when neither of a foot's own two readings points its way
+/// ([`wrong_side_cost`] of the better cosine, at [`FEET_MARGIN`]). Seen from the front or the
+/// back the forward is along the line of sight and both readings agree with the feet alike;
+/// from the side they tell. A group with a clear handedness hears nothing new from its feet.
 #[derive(Debug, Clone, PartialEq)]
 pub struct FeetForward {
     /// The group's [`rigid_pair`] (joints) and their indices among the group's members.
@@ -913,8 +914,8 @@ impl FeetForward {
 }
 
 /// Weight of [`FeetForward`]. On the accuracy benchmark's motions with their pelvises made flat
-/// (the spine's and the hips' rest offsets put in one plane; four seeds, 1 px, first-frame bits):
-/// without it 88.2 mm, weight 0.3 42.8, 1 and 3 42.4.
+/// (`bench-accuracy --flat-pelvis`; four seeds, 1 px, first-frame bits): without it 88.2 mm,
+/// weight 0.3 42.8, 1 and 3 42.4; the motions as captured the same with it as without.
 pub const FEET_WEIGHT: f64 = 1.0;
 
 /// How far behind the body's forward a foot may point before [`FeetForward`] costs (the cosine

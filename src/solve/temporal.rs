@@ -1441,11 +1441,9 @@ fn sibling_hints(
             .map(|a| offsets.iter().map(|b| a.dot(*b)).collect())
             .collect();
         let handed = Handedness::new(&offsets);
-        // A flat group's side from the feet below it.
-        let feet_forward = handed
-            .is_none()
-            .then(|| FeetForward::new(skel, p, &members, feet, trunk?.front))
-            .flatten();
+        // The group's side from the feet below it: all a flat group has (and a group nearly
+        // flat has little more in its handedness).
+        let feet_forward = trunk.and_then(|t| FeetForward::new(skel, p, &members, feet, t.front));
         let refine = noise > 0.0 && own_group(skel, &members, p);
         let mut group: Vec<rigid::Member> = Vec::with_capacity(k);
         let mut refined = [0.0; rigid::MAX_MEMBERS];
@@ -1534,9 +1532,12 @@ fn sibling_hints(
                         .members
                         .map(|i| DVec3::new(d[i].x, d[i].y, z[(f - s) * k + i]));
                     prior[f - s] = h.costs(v);
-                } else if let Some(ff) = &feet_forward {
+                }
+                if let Some(ff) = &feet_forward {
                     let foot = |t: usize| drawings.get(t)?.get(f).copied().flatten().map(|x| x.1);
-                    prior[f - s] = ff.costs(skel, &d, &z[(f - s) * k..(f - s + 1) * k], foot);
+                    let c = ff.costs(skel, &d, &z[(f - s) * k..(f - s + 1) * k], foot);
+                    prior[f - s][0] += c[0];
+                    prior[f - s][1] += c[1];
                 }
             }
             if fixed.iter().all(|b| b.is_none()) {
