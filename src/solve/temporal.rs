@@ -1405,8 +1405,7 @@ fn pattern_sign(m: usize, i: usize) -> f64 {
 /// mirror image is left to the inference over time, on the stacked depths of all of them (a
 /// group is rarely all in the picture plane at once, where a single bone often is).
 /// The groups are those at the joints `at`; `drawings` holds every member's [`bone_drawings`]
-/// and every foot's (by joint; `feet` the skeleton's [`feet`], for a flat group's
-/// [`FeetForward`]).
+/// and every foot's (by joint; `feet` the skeleton's [`feet`], for a group's [`FeetForward`]).
 #[allow(clippy::too_many_arguments)]
 fn sibling_hints(
     input: &ShotInput,
