@@ -651,6 +651,50 @@ fn limbs_and_trunk_leave_the_picture_plane_the_way_a_body_can() {
     }
 }
 
+/// `n` frames of `rest` (positions about the root): still for 12 frames, then turning by 200
+/// degrees in 48 frames, `turn(angle)` the rotation by an angle (radians) about the up axis.
+fn turning_round(rest: &[DVec3], n: usize, turn: impl Fn(f64) -> glam::DMat3) -> Vec<Vec<DVec3>> {
+    (0..n)
+        .map(|f| {
+            let t = ((f as f64 - 12.0) / 48.0).clamp(0.0, 1.0);
+            let r = turn((200f64).to_radians() * t);
+            rest.iter().map(|&p| r * (p - rest[0])).collect()
+        })
+        .collect()
+}
+
+/// The shots of `worlds` (1 px, first-frame bits, seeds 1-6, seen from 20, 110, 200 and 290
+/// degrees at pitch 10) whose pelvis bones (by name) are wrong in more than 4 of their bits over
+/// the last 8 frames, as (yaw, seed, wrong bits). A bone at the plane in the last frames may go
+/// either way; the pelvis read mirrored is 24 of 24 wrong.
+fn pelvis_read_mirrored(
+    skel: &Skeleton,
+    worlds: &[Vec<DVec3>],
+    pelvis: &[&str],
+) -> Vec<(f64, u64, usize)> {
+    let n = worlds.len();
+    let pelvis: Vec<usize> = pelvis.iter().map(|j| skel.index_of(j).unwrap()).collect();
+    let mut misses = Vec::new();
+    for yaw in [20.0, 110.0, 200.0, 290.0] {
+        let view = View {
+            camera: OrbitCamera::new(yaw, 10.0),
+            pixels_per_unit: 500.0 / skel.rest_span(),
+            center: DVec2::new(960.0, 540.0),
+        };
+        for seed in 1..=6 {
+            let (truth, solved) = solve_from_first_bits(skel, worlds, &view, 1.0, seed);
+            let wrong = (n - 8..n)
+                .flat_map(|f| pelvis.iter().map(move |&j| (f, j)))
+                .filter(|&(f, j)| solved.solution.bits[f][j] != truth[f][j].unwrap())
+                .count();
+            if wrong > 4 {
+                misses.push((yaw, seed, wrong));
+            }
+        }
+    }
+    misses
+}
+
 /// A figure whose pelvis is not flat (zombie's: the spine leaves the hips behind the legs)
 /// turning round on the spot, seen at 1 px from a few sides with the first frame's bits only:
 /// the hips and the spine pass the picture plane one after another, and the depths alone read a
@@ -665,41 +709,10 @@ fn a_pelvis_turning_round_through_the_picture_plane_is_followed() {
     ))
     .unwrap();
     let skel = bvh::parse(&src, "zombie").unwrap().skeleton;
-    let rest = skel.rest_positions();
-    let n = 72;
-    // Still for 12 frames, then a turn of 200 degrees about the motion's up (z) in 48 frames.
-    let mut worlds: Vec<Vec<DVec3>> = (0..n)
-        .map(|f| {
-            let t = ((f as f64 - 12.0) / 48.0).clamp(0.0, 1.0);
-            let turn = glam::DMat3::from_rotation_z((200f64).to_radians() * t);
-            rest.iter().map(|&p| turn * (p - rest[0])).collect()
-        })
-        .collect();
+    // The turn about the motion's up (z).
+    let mut worlds = turning_round(&skel.rest_positions(), 72, glam::DMat3::from_rotation_z);
     celcap::synth::stand_upright(&skel, &mut worlds);
-    let pelvis: Vec<usize> = ["Spine", "LeftUpLeg", "RightUpLeg"]
-        .iter()
-        .map(|j| skel.index_of(j).unwrap())
-        .collect();
-    let mut misses = Vec::new();
-    for yaw in [20.0, 110.0, 200.0, 290.0] {
-        let view = View {
-            camera: OrbitCamera::new(yaw, 10.0),
-            pixels_per_unit: 500.0 / skel.rest_span(),
-            center: DVec2::new(960.0, 540.0),
-        };
-        for seed in 1..=6 {
-            let (truth, solved) = solve_from_first_bits(&skel, &worlds, &view, 1.0, seed);
-            let wrong = (n - 8..n)
-                .flat_map(|f| pelvis.iter().map(move |&j| (f, j)))
-                .filter(|&(f, j)| solved.solution.bits[f][j] != truth[f][j].unwrap())
-                .count();
-            // A bone at the plane in the last frames may go either way; the pelvis read mirrored
-            // is 24 of 24 wrong.
-            if wrong > 4 {
-                misses.push((yaw, seed, wrong));
-            }
-        }
-    }
+    let misses = pelvis_read_mirrored(&skel, &worlds, &["Spine", "LeftUpLeg", "RightUpLeg"]);
     assert!(misses.is_empty(), "(yaw, seed, wrong bits): {misses:?}");
 }
 
@@ -1042,39 +1055,9 @@ fn a_shot_on_twos_is_solved_one_drawing_at_a_time() {
 #[test]
 fn a_flat_pelvis_turning_round_is_followed_where_the_feet_are_seen_from_the_side() {
     let skel = celcap::skeleton::registry::load_skeleton("human").unwrap();
-    let rest = skel.rest_positions();
-    let n = 72;
-    // Still for 12 frames, then a turn of 200 degrees about the vertical (y) in 48 frames.
-    let worlds: Vec<Vec<DVec3>> = (0..n)
-        .map(|f| {
-            let t = ((f as f64 - 12.0) / 48.0).clamp(0.0, 1.0);
-            let turn = glam::DMat3::from_rotation_y((200f64).to_radians() * t);
-            rest.iter().map(|&p| turn * (p - rest[0])).collect()
-        })
-        .collect();
-    let pelvis: Vec<usize> = ["Spine", "LeftHip", "RightHip"]
-        .iter()
-        .map(|j| skel.index_of(j).unwrap())
-        .collect();
-    let mut misses = Vec::new();
-    for yaw in [20.0, 110.0, 200.0, 290.0] {
-        let view = View {
-            camera: OrbitCamera::new(yaw, 10.0),
-            pixels_per_unit: 500.0 / skel.rest_span(),
-            center: DVec2::new(960.0, 540.0),
-        };
-        for seed in 1..=6 {
-            let (truth, solved) = solve_from_first_bits(&skel, &worlds, &view, 1.0, seed);
-            // The pelvis read mirrored in the last frames is 24 of 24 wrong.
-            let wrong = (n - 8..n)
-                .flat_map(|f| pelvis.iter().map(move |&j| (f, j)))
-                .filter(|&(f, j)| solved.solution.bits[f][j] != truth[f][j].unwrap())
-                .count();
-            if wrong > 4 {
-                misses.push((yaw, seed, wrong));
-            }
-        }
-    }
+    // The turn about the vertical (y).
+    let worlds = turning_round(&skel.rest_positions(), 72, glam::DMat3::from_rotation_y);
+    let misses = pelvis_read_mirrored(&skel, &worlds, &["Spine", "LeftHip", "RightHip"]);
     let side_on = misses
         .iter()
         .filter(|m| m.0 == 110.0 || m.0 == 290.0)

@@ -1084,30 +1084,25 @@ mod tests {
         assert_eq!(names, ["LeftToe", "RightToe"]);
         let front = trunk_bones(&skel, &hinges(&skel)).unwrap().front;
         let ff = FeetForward::new(&skel, hips, &members, &found, front).unwrap();
-        let reading = |turn: DMat3| {
+        // The costs of the pelvis turned by `turn`, its feet drawn or not.
+        let reading = |turn: DMat3, feet_drawn: bool| {
             let v: Vec<DVec3> = members
                 .iter()
                 .map(|&c| turn * skel.joints[c].offset)
                 .collect();
             let drawn: Vec<DVec2> = v.iter().map(|v| v.truncate()).collect();
             let z: Vec<f64> = v.iter().map(|v| v.z).collect();
-            let foot = |t: usize| Some((turn * skel.joints[t].offset).truncate());
+            let foot = |t: usize| feet_drawn.then(|| (turn * skel.joints[t].offset).truncate());
             ff.costs(&skel, &drawn, &z, foot)
         };
         // Side on (facing +x): the mirror image faces -x, away from where the toes point.
-        let side = reading(DMat3::from_rotation_y(FRAC_PI_2));
+        let side_on = DMat3::from_rotation_y(FRAC_PI_2);
+        let side = reading(side_on, true);
         assert!(side[0] == 0.0 && side[1] > 0.01, "{side:?}");
         // From the front the two readings face the camera alike (the pelvis in the plane).
-        assert_eq!(reading(DMat3::IDENTITY), [0.0, 0.0]);
+        assert_eq!(reading(DMat3::IDENTITY, true), [0.0, 0.0]);
         // Without the feet drawn, nothing is said.
-        let turned = DMat3::from_rotation_y(FRAC_PI_2);
-        let v: Vec<DVec3> = members
-            .iter()
-            .map(|&c| turned * skel.joints[c].offset)
-            .collect();
-        let drawn: Vec<DVec2> = v.iter().map(|v| v.truncate()).collect();
-        let z: Vec<f64> = v.iter().map(|v| v.z).collect();
-        assert_eq!(ff.costs(&skel, &drawn, &z, |_| None), [0.0, 0.0]);
+        assert_eq!(reading(side_on, false), [0.0, 0.0]);
     }
 
     #[test]
