@@ -189,7 +189,7 @@ pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
     if span.is_nan() || span <= 0.0 {
         return (Vec::new(), None);
     }
-    let long = |j: usize| skel.bone_length(j) >= 0.08 * span;
+    let long = long_bones(skel, span);
     let in_line = |a: DVec3, b: DVec3| a.normalize().dot(b.normalize()) > 0.8;
     let rest = skel.rest_positions();
     let mut found: Vec<Leg> = Vec::new();
@@ -329,6 +329,12 @@ pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
         }
     }
     (out, Some(forward))
+}
+
+/// Whether a bone (by end joint) is long, for [`found_hinges`]: at least 0.08 of the rest pose's
+/// `span` (a limb's bone, not a hand's, a foot's toe or a zero-length joint).
+fn long_bones(skel: &Skeleton, span: f64) -> impl Fn(usize) -> bool + Copy + '_ {
+    move |j| skel.bone_length(j) >= 0.08 * span
 }
 
 /// The foot below the ankle at the end of the shin `ankle` (the bone ending there), when there
@@ -822,8 +828,7 @@ pub const HANDED_WEIGHT: f64 = 3.0;
 /// The feet of a skeleton's legs: below each knee's ankle (a [`Hinge`] with a wedge), the foot
 /// [`found_hinges`] takes the body's forward from.
 pub fn feet(skel: &Skeleton, hinges: &[Hinge]) -> Vec<usize> {
-    let span = skel.rest_span();
-    let long = |j: usize| skel.bone_length(j) >= 0.08 * span;
+    let long = long_bones(skel, skel.rest_span());
     hinges
         .iter()
         .filter(|h| h.wedge.is_some())
