@@ -1045,6 +1045,34 @@ fn a_shot_on_twos_is_solved_one_drawing_at_a_time() {
     assert!(mean < 34.0, "on twos: {mean} mm ({errors:?})");
 }
 
+/// A shot with held drawings is solved one drawing at a time, but what the shot says of its scale
+/// frame by frame (the diagnostics' figures) is each frame's own: a held drawing shifts no later
+/// frame's figures onto another frame.
+#[test]
+fn held_drawings_leave_each_frame_its_own_scale_figures() {
+    let s = shot("jumping_jacks.bvh", 45.0, 0.0, 1, 120);
+    // A drawing in the middle of the jumps held for four frames, every other frame its own.
+    let worlds: Vec<Vec<DVec3>> = s.worlds[..60]
+        .iter()
+        .chain(std::iter::repeat_n(&s.worlds[60], 3))
+        .chain(&s.worlds[60..])
+        .cloned()
+        .collect();
+    let mut rng = Rng::new(3);
+    let obs: Vec<FrameObs> = worlds
+        .iter()
+        .map(|w| observe(&s.skel, w, &s.view, 1.0, &mut rng))
+        .collect();
+    let times: Vec<f64> = (0..obs.len()).map(|f| f as f64 / 24.0).collect();
+    let solved = solve_observations(&s.skel, &obs, &times, &SolveOptions::default()).unwrap();
+    let poses = &solved.solution.poses;
+    assert_eq!(poses.len(), obs.len());
+    assert!(poses[60] == poses[63], "the held drawing is solved as one");
+    let own = celcap::solve::scale::estimate_scales(&s.skel, &obs);
+    assert_eq!(solved.estimate.frame_bounds, own.frame_bounds);
+    assert_eq!(solved.estimate.frame_triples, own.frame_triples);
+}
+
 /// The human plugin turning round on the spot, seen at 1 px with the first frame's bits only. Its
 /// pelvis is flat (the hips and the spine leave the root in one plane), so the pelvis's mirror
 /// image is a pose of it too and no handedness tells the two apart: the feet do, where the body

@@ -159,20 +159,37 @@ pub fn expand(merged: ShotSolution, runs: &[(usize, usize)], frames: &[FrameObs]
         root_z: Vec::with_capacity(n),
         doubt: Vec::with_capacity(if merged.doubt.is_empty() { 0 } else { n }),
     };
-    for (k, &(a, b)) in runs.iter().enumerate() {
+    let mut doubts = merged.doubt.into_iter();
+    let rows = merged
+        .poses
+        .into_iter()
+        .zip(merged.bits)
+        .zip(merged.proposed)
+        .zip(merged.root_z);
+    for ((((pose, bits), proposed), root_z), &(a, b)) in rows.zip(runs) {
+        let doubt = doubts.next();
+        if b == a + 1 {
+            // A frame on its own keeps its row: the merged frame is that frame.
+            out.poses.push(pose);
+            out.bits.push(bits);
+            out.proposed.push(proposed);
+            out.root_z.push(root_z);
+            out.doubt.extend(doubt);
+            continue;
+        }
         for frame in &frames[a..b] {
-            out.poses.push(merged.poses[k].clone());
-            out.bits.push(merged.bits[k].clone());
+            out.poses.push(pose.clone());
+            out.bits.push(bits.clone());
             out.proposed.push(
-                (0..merged.bits[k].len())
+                (0..bits.len())
                     .map(|j| {
                         let set = |f: &FrameObs| f.depth.get(j).copied().flatten().is_some();
-                        !set(frame) && (merged.proposed[k][j] || frames[a..b].iter().any(set))
+                        !set(frame) && (proposed[j] || frames[a..b].iter().any(set))
                     })
                     .collect(),
             );
-            out.root_z.push(merged.root_z[k]);
-            if let Some(d) = merged.doubt.get(k) {
+            out.root_z.push(root_z);
+            if let Some(d) = &doubt {
                 out.doubt.push(d.clone());
             }
         }

@@ -189,18 +189,6 @@ fn solve_clicks(
     times: &[f64],
     options: &SolveOptions,
 ) -> Option<Solved> {
-    solve_clicks_held(skeleton, frames, clicked, times, options, true)
-}
-
-/// [`solve_clicks`], looking for held drawings when `holds`.
-fn solve_clicks_held(
-    skeleton: &Skeleton,
-    frames: &[FrameObs],
-    clicked: &[FrameObs],
-    times: &[f64],
-    options: &SolveOptions,
-    holds: bool,
-) -> Option<Solved> {
     let user_smoothing = options.smoothing.filter(|s| s.is_finite() && *s >= 0.0);
     let scales_and_fit = || {
         let estimate = estimate_scales(skeleton, clicked);
@@ -213,7 +201,7 @@ fn solve_clicks_held(
     };
     // The noise estimate needs no scale: on a long shot it is worked out beside them (in vain
     // when the clicks turn out exact).
-    let ((mut estimate, exact_scales, fit), noise) = if user_smoothing.is_none() {
+    let ((estimate, exact_scales, fit), noise) = if user_smoothing.is_none() {
         let (first, noise) = (OnceLock::new(), OnceLock::new());
         let parallel = frames.len() * skeleton.len() >= 4000;
         run_graph(&[vec![], vec![]], parallel, |t| {
@@ -229,10 +217,12 @@ fn solve_clicks_held(
         (scales_and_fit(), None)
     };
     let exact_scales = exact_scales?;
+    let mut no_triples = false;
     let smoothing = match user_smoothing {
         Some(s) => s,
         None => {
             let (tri, excess) = fit.unwrap_or_else(|| misfit(skeleton, clicked, &exact_scales));
+            no_triples = tri.is_none();
             let user = options.pixels_per_unit.is_some();
             let exact = match tri {
                 Some(t) => t < EXACT_MISFIT && (!user || excess < 1e-6),
@@ -242,51 +232,118 @@ fn solve_clicks_held(
                 0.0
             } else {
                 let s = noise.unwrap_or_else(|| shot_noise(skeleton, clicked));
-                if tri.is_none() && !user && s < NOISE_DEAD_ZONE_PX {
-                    0.0
-                } else {
-                    s
-                }
+                noise_smoothing(s, no_triples, user)
             }
         }
     };
-    if holds && smoothing > 0.0 {
+    if smoothing > 0.0 {
         let runs = held_runs(clicked, smoothing);
         if runs.len() < clicked.len() {
-            // The scale as the frames say it, each on its own: the bound is the longest a bone
-            // is drawn, and fewer frames reach it less often (on threes, one view's estimate
-            // 15 % off).
-            let shot_ppu = if options.pixels_per_unit.is_none() {
-                let xy_gain = TemporalParams::new(smoothing).xy_gain;
-                track_scale(
-                    skeleton,
-                    frames,
-                    &smoothed(skeleton, frames, smoothing, xy_gain),
-                )
-                .or(estimate.pixels_per_unit)
-            } else {
-                None
-            };
-            let merged_options = SolveOptions {
-                pixels_per_unit: options.pixels_per_unit.or(shot_ppu),
-                ..options.clone()
-            };
-            let nj = skeleton.len();
-            let mut solved = solve_clicks_held(
+            return solve_held(
                 skeleton,
-                &merge(frames, &runs, nj),
-                &merge(clicked, &runs, nj),
-                &merge_times(times, &runs),
-                &merged_options,
-                false,
-            )?;
-            solved.solution = expand(solved.solution, &runs, clicked);
-            if shot_ppu.is_some() {
-                solved.estimate.pixels_per_unit = shot_ppu;
-            }
-            return Some(solved);
+                (frames, clicked, times),
+                options,
+                estimate,
+                (&runs, no_triples, user_smoothing, smoothing),
+            );
         }
     }
+    solve_smoothed(
+        skeleton,
+        frames,
+        times,
+        options,
+        estimate,
+        exact_scales,
+        smoothing,
+    )
+}
+
+/// The smoothing strength for an estimated click noise of `noise_px`: none below
+/// [`NOISE_DEAD_ZONE_PX`] when neither rigid triples nor a user's scale can tell noise from the
+/// motion's fine detail.
+fn noise_smoothing(noise_px: f64, no_triples: bool, user_scale: bool) -> f64 {
+    if no_triples && !user_scale && noise_px < NOISE_DEAD_ZONE_PX {
+        0.0
+    } else {
+        noise_px
+    }
+}
+
+/// [`solve_clicks`] with the held drawings of `runs` solved as one frame each: `estimate` is
+/// what every click said of the scale (its per-frame figures stay those of every frame), and the
+/// clicks were found not exact, with `noise_px` per coordinate (the user's strength when
+/// `user_smoothing`), and without rigid triples to measure when `no_triples`.
+fn solve_held(
+    skeleton: &Skeleton,
+    (frames, clicked, times): (&[FrameObs], &[FrameObs], &[f64]),
+    options: &SolveOptions,
+    estimate: ScaleEstimate,
+    (runs, no_triples, user_smoothing, noise_px): (&[(usize, usize)], bool, Option<f64>, f64),
+) -> Option<Solved> {
+    // The scale as the frames say it, each on its own: the bound is the longest a bone is drawn,
+    // and fewer frames reach it less often (on threes, one view's estimate 15 % off).
+    let shot_ppu = if options.pixels_per_unit.is_none() {
+        let xy_gain = TemporalParams::new(noise_px).xy_gain;
+        track_scale(
+            skeleton,
+            frames,
+            &smoothed(skeleton, frames, noise_px, xy_gain),
+        )
+        .or(estimate.pixels_per_unit)
+    } else {
+        None
+    };
+    let merged_options = SolveOptions {
+        pixels_per_unit: options.pixels_per_unit.or(shot_ppu),
+        ..options.clone()
+    };
+    let nj = skeleton.len();
+    let merged_clicks = merge(clicked, runs, nj);
+    // Nothing bridged: the frames are the clicks, merged once.
+    let merged_frames = if std::ptr::eq(frames, clicked) {
+        None
+    } else {
+        Some(merge(frames, runs, nj))
+    };
+    // The merged clicks' own noise (a drawing's clicks averaged have less).
+    let smoothing = user_smoothing.unwrap_or_else(|| {
+        let user = merged_options.pixels_per_unit.is_some();
+        noise_smoothing(shot_noise(skeleton, &merged_clicks), no_triples, user)
+    });
+    let exact_scales =
+        estimate.scales(merged_options.pixels_per_unit, &options.segment_scales)?;
+    let mut solved = solve_smoothed(
+        skeleton,
+        merged_frames.as_deref().unwrap_or(&merged_clicks),
+        &merge_times(times, runs),
+        &merged_options,
+        estimate.clone(),
+        exact_scales,
+        smoothing,
+    )?;
+    solved.solution = expand(solved.solution, runs, clicked);
+    if shot_ppu.is_some() {
+        solved.estimate.pixels_per_unit = shot_ppu;
+    }
+    // Per frame, what each frame's clicks say.
+    solved.estimate.bound = estimate.bound;
+    solved.estimate.frame_bounds = estimate.frame_bounds;
+    solved.estimate.frame_triples = estimate.frame_triples;
+    Some(solved)
+}
+
+/// The solve of `frames` with the click noise `smoothing` (pixels per coordinate), from the first
+/// scale estimate and the scales it gives (those used when `smoothing` is 0).
+fn solve_smoothed(
+    skeleton: &Skeleton,
+    frames: &[FrameObs],
+    times: &[f64],
+    options: &SolveOptions,
+    mut estimate: ScaleEstimate,
+    exact_scales: Scales,
+    smoothing: f64,
+) -> Option<Solved> {
     let params = TemporalParams {
         margins: options.doubts,
         ..TemporalParams::new(smoothing)
