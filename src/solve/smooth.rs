@@ -14,17 +14,22 @@ pub struct Penta {
 impl Penta {
     /// Factors `diag(w) + lambda D2^T D2` (D2 the second difference) for `w.len()` frames.
     pub fn smoother(w: &[f64], lambda: f64) -> Penta {
-        let n = w.len();
+        Penta::smoother_by(w.len(), |i| w[i], lambda)
+    }
+
+    /// [`Penta::smoother`] for `n` frames weighted `w(i)`.
+    #[inline(always)]
+    fn smoother_by(n: usize, w: impl Fn(usize) -> f64, lambda: f64) -> Penta {
         // A ridge keeps frames without data well posed (linear trends are in the null space).
         let ridge = 1e-12 * (1.0 + lambda);
         if !(n >= 3 && lambda > 0.0) {
-            return Penta::factor_rows(n, |i| [w[i] + ridge, 0.0, 0.0]);
+            return Penta::factor_rows(n, |i| [w(i) + ridge, 0.0, 0.0]);
         }
         let (l4, l2) = (4.0 * lambda, 2.0 * lambda);
         // Row i of the sum of the penalty's rows (1, -2, 1) at frames k, k+1, k+2, added up in
         // the order of k.
         Penta::factor_rows(n, |i| {
-            let mut a = [w[i], 0.0, 0.0];
+            let mut a = [w(i), 0.0, 0.0];
             if i >= 2 {
                 a[0] += lambda;
             }
@@ -56,9 +61,12 @@ impl Penta {
     /// changes (the same numbers the recurrence would give).
     #[inline(always)]
     fn factor_rows(n: usize, row: impl Fn(usize) -> [f64; 3]) -> Penta {
-        let mut d = vec![0.0; n];
-        let mut m1 = vec![0.0; n];
-        let mut m2 = vec![0.0; n];
+        // Every row is written once, in order (nothing zeroed first).
+        let (mut d, mut m1, mut m2) = (
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+            Vec::with_capacity(n),
+        );
         let same = |x: f64, y: f64| x.to_bits() == y.to_bits();
         let same_row = |x: &[f64; 3], y: &[f64; 3]| x.iter().zip(y).all(|(x, y)| same(*x, *y));
         // Row i - 1's d, m1, m2, row i - 2's d, m2, and row i - 1 of the matrix.
@@ -70,7 +78,9 @@ impl Penta {
             let di = a[0] - p1 * p1 * d1 - q2 * q2 * d2;
             let di = if di > 1e-300 { di } else { 1e-300 };
             let (m1i, m2i) = ((a[1] - q1 * p1 * d1) / di, a[2] / di);
-            (d[i], m1[i], m2[i]) = (di, m1i, m2i);
+            d.push(di);
+            m1.push(m1i);
+            m2.push(m2i);
             // What row i + 1 is computed from equals what row i was.
             let settled = same(di, d1)
                 && same(m1i, p1)
@@ -83,7 +93,9 @@ impl Penta {
             i += 1;
             if settled {
                 while i < n && same_row(&row(i), &last) {
-                    (d[i], m1[i], m2[i]) = (di, m1i, m2i);
+                    d.push(di);
+                    m1.push(m1i);
+                    m2.push(m2i);
                     i += 1;
                 }
             }
@@ -162,8 +174,7 @@ pub fn smooth_series(y: &mut [f64], w: &[f64], lambda: f64) {
 
 /// Smooths two series sampled at the same frames, every frame weighted 1 (one factorisation).
 pub fn smooth_pair(xs: &mut [f64], ys: &mut [f64], lambda: f64) {
-    let w = vec![1.0; xs.len()];
-    let p = Penta::smoother(&w, lambda);
+    let p = Penta::smoother_by(xs.len(), |_| 1.0, lambda);
     p.solve_pair(xs, ys);
 }
 
@@ -190,7 +201,7 @@ pub fn second_difference_power_over(y: &[f64], lag: usize) -> f64 {
 
 /// The fourth difference of five samples: annihilates cubics; on white noise of standard
 /// deviation s it has standard deviation s * sqrt(70).
-fn fourth_difference(w: &[f64]) -> f64 {
+pub fn fourth_difference(w: &[f64]) -> f64 {
     w[0] - 4.0 * w[1] + 6.0 * w[2] - 4.0 * w[3] + w[4]
 }
 
@@ -202,8 +213,7 @@ fn fourth_difference(w: &[f64]) -> f64 {
 pub fn estimate_noise<'a>(series: impl Iterator<Item = &'a [f64]>) -> f64 {
     let series: Vec<&[f64]> = series.filter(|s| s.len() >= 5).collect();
     let total: usize = series.iter().map(|s| s.len() - 4).sum();
-    // A few thousand samples pin a quartile down; a long shot is sampled with a stride.
-    let stride = (total / 8192).max(1);
+    let stride = noise_stride(total);
     let mut v: Vec<f64> = Vec::with_capacity(total / stride + series.len());
     for s in series {
         v.extend(
@@ -212,6 +222,18 @@ pub fn estimate_noise<'a>(series: impl Iterator<Item = &'a [f64]>) -> f64 {
                 .map(|w| fourth_difference(w).abs()),
         );
     }
+    noise_of_samples(v)
+}
+
+/// The stride [`estimate_noise`] samples `total` fourth differences with: a few thousand samples
+/// pin a quartile down, so a long shot is sampled.
+pub fn noise_stride(total: usize) -> usize {
+    (total / 8192).max(1)
+}
+
+/// [`estimate_noise`] from its samples: the absolute fourth differences of the windows of five
+/// frames every [`noise_stride`] frames of each series (those that are not numbers left out).
+pub fn noise_of_samples(mut v: Vec<f64>) -> f64 {
     v.retain(|x| x.is_finite());
     if v.is_empty() {
         return 0.0;

@@ -38,7 +38,8 @@ use super::prior::{
 use super::rigid;
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{
-    estimate_noise, second_difference_power, second_difference_power_over, smooth_pair,
+    fourth_difference, noise_of_samples, noise_stride, second_difference_power,
+    second_difference_power_over, smooth_pair,
 };
 use super::upright::upright;
 use super::Depth;
@@ -134,19 +135,31 @@ fn relative_track(frames: &[super::FrameObs], j: usize) -> Vec<Option<DVec2>> {
 /// to the root (the body's own travel, a jump, a fall, is not noise; the relative tracks of the
 /// trunk move slowly).
 pub fn shot_noise(skeleton: &Skeleton, frames: &[super::FrameObs]) -> f64 {
-    let mut series: Vec<Vec<f64>> = Vec::new();
+    // Each joint's runs of at least five frames clicked with the root, an x and a y series each
+    // ([`super::smooth::estimate_noise`]'s samples, read off the clicks without building them).
+    let rel = |f: usize, j: usize| Some(click(&frames[f], j)? - click(&frames[f], 0)?);
+    let mut series: Vec<(usize, usize, usize)> = Vec::new();
     for j in 1..skeleton.len() {
-        let at = relative_track(frames, j);
-        for (s, e) in runs(frames.len(), |f| at[f].is_some()) {
+        for (s, e) in runs(frames.len(), |f| rel(f, j).is_some()) {
             if e - s >= 5 {
-                let pts: Vec<DVec2> = at[s..e].iter().flatten().copied().collect();
-                series.push(pts.iter().map(|p| p.x).collect());
-                series.push(pts.iter().map(|p| p.y).collect());
+                series.push((j, s, e));
             }
         }
     }
+    let total: usize = series.iter().map(|&(_, s, e)| 2 * (e - s - 4)).sum();
+    let stride = noise_stride(total);
+    let mut samples = Vec::with_capacity(total / stride + 2 * series.len());
+    for &(j, s, e) in &series {
+        let at = |f: usize| rel(f, j).unwrap_or(DVec2::NAN);
+        for axis in 0..2 {
+            samples.extend((s..e - 4).step_by(stride).map(|w| {
+                let v: [f64; 5] = std::array::from_fn(|k| at(w + k)[axis]);
+                fourth_difference(&v).abs()
+            }));
+        }
+    }
     // A relative track carries the noise of two clicks.
-    estimate_noise(series.iter().map(|s| s.as_slice())) / std::f64::consts::SQRT_2
+    noise_of_samples(samples) / std::f64::consts::SQRT_2
 }
 
 /// How a series' own motion is measured, for the strength of its smoothing.
