@@ -284,11 +284,10 @@ fn solve_held(
     // The scale as the frames say it, each on its own: the bound is the longest a bone is drawn,
     // and fewer frames reach it less often (on threes, one view's estimate 15 % off).
     let shot_ppu = if options.pixels_per_unit.is_none() {
-        let xy_gain = TemporalParams::new(noise_px).xy_gain;
         track_scale(
             skeleton,
             frames,
-            &smoothed(skeleton, frames, noise_px, xy_gain),
+            &smoothed_for(skeleton, frames, noise_px, None),
         )
         .or(estimate.pixels_per_unit)
     } else {
@@ -433,6 +432,16 @@ struct Smoothed {
 /// threads when the shot is long enough to pay (a bound waits for the noise the scale
 /// estimate's tracks leave, so for all of them).
 fn smoothed(skeleton: &Skeleton, frames: &[FrameObs], noise_px: f64, xy_gain: f64) -> Smoothed {
+    smoothed_for(skeleton, frames, noise_px, Some(xy_gain))
+}
+
+/// [`smoothed`], the solve's tracks left empty when `xy_gain` is `None` (for the scale alone).
+fn smoothed_for(
+    skeleton: &Skeleton,
+    frames: &[FrameObs],
+    noise_px: f64,
+    xy_gain: Option<f64>,
+) -> Smoothed {
     let nj = skeleton.len();
     let parent = |j: usize| skeleton.joints[j].parent;
     let pieces: Vec<Piece> = (1..nj)
@@ -444,7 +453,7 @@ fn smoothed(skeleton: &Skeleton, frames: &[FrameObs], noise_px: f64, xy_gain: f6
                 .filter(|&j| parent(j).is_some())
                 .map(Piece::Bound),
         )
-        .chain((1..nj).map(Piece::Track))
+        .chain((1..nj).filter(|_| xy_gain.is_some()).map(Piece::Track))
         .collect();
     let index = |piece: Piece| pieces.iter().position(|&q| q == piece);
     let deps: Vec<Vec<usize>> = pieces
@@ -465,7 +474,9 @@ fn smoothed(skeleton: &Skeleton, frames: &[FrameObs], noise_px: f64, xy_gain: f6
     let bound: Vec<OnceLock<Option<(f64, bool)>>> = (0..nj).map(|_| OnceLock::new()).collect();
     run_graph(&deps, frames.len() * nj >= 4000, |t| match pieces[t] {
         Piece::Track(j) => {
-            let _ = track[j].set(smoothed_track(frames, j, noise_px, xy_gain, Motion::Pose));
+            if let Some(gain) = xy_gain {
+                let _ = track[j].set(smoothed_track(frames, j, noise_px, gain, Motion::Pose));
+            }
         }
         Piece::ScaleTrack(j) => {
             let _ = scale_track[j].set(smoothed_track(
