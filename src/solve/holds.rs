@@ -17,6 +17,7 @@
 
 use glam::DVec2;
 
+use super::par::map_chunks;
 use super::shot::ShotSolution;
 use super::{Depth, FrameObs};
 
@@ -114,29 +115,29 @@ fn difference(a: &FrameObs, b: &FrameObs) -> Option<(f64, usize)> {
 /// One frame per run: each joint's clicks averaged over the frames of the run that have it (a
 /// click that is not a number left out), each joint's bit the first the user set in the run.
 pub fn merge(frames: &[FrameObs], runs: &[(usize, usize)], joints: usize) -> Vec<FrameObs> {
-    runs.iter()
-        .map(|&(a, b)| {
-            let mut o = FrameObs::empty(joints);
-            for j in 0..joints {
-                let (mut sum, mut count) = (DVec2::ZERO, 0usize);
-                for p in frames[a..b]
-                    .iter()
-                    .filter_map(|f| f.points.get(j).copied().flatten())
-                    .filter(|p| p.is_finite())
-                {
-                    sum += p;
-                    count += 1;
-                }
-                if count > 0 {
-                    o.points[j] = Some(sum / count as f64);
-                }
-                o.depth[j] = frames[a..b]
-                    .iter()
-                    .find_map(|f| f.depth.get(j).copied().flatten());
+    // Runs are independent: two threads share a long shot.
+    map_chunks(runs.len(), runs.len() * joints >= 4000, |k| {
+        let (a, b) = runs[k];
+        let mut o = FrameObs::empty(joints);
+        for j in 0..joints {
+            let (mut sum, mut count) = (DVec2::ZERO, 0usize);
+            for p in frames[a..b]
+                .iter()
+                .filter_map(|f| f.points.get(j).copied().flatten())
+                .filter(|p| p.is_finite())
+            {
+                sum += p;
+                count += 1;
             }
-            o
-        })
-        .collect()
+            if count > 0 {
+                o.points[j] = Some(sum / count as f64);
+            }
+            o.depth[j] = frames[a..b]
+                .iter()
+                .find_map(|f| f.depth.get(j).copied().flatten());
+        }
+        o
+    })
 }
 
 /// The time of each run: the mean of its first and last frames' (the frame's index when `times`

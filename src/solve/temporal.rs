@@ -135,6 +135,16 @@ fn relative_track(frames: &[super::FrameObs], j: usize) -> Vec<Option<DVec2>> {
 /// to the root (the body's own travel, a jump, a fall, is not noise; the relative tracks of the
 /// trunk move slowly).
 pub fn shot_noise(skeleton: &Skeleton, frames: &[super::FrameObs]) -> f64 {
+    shot_noise_on(skeleton, frames, false)
+}
+
+/// [`shot_noise`], its samples read on two threads when `parallel` and the shot is long enough
+/// to pay (the same samples either way).
+pub(crate) fn shot_noise_on(
+    skeleton: &Skeleton,
+    frames: &[super::FrameObs],
+    parallel: bool,
+) -> f64 {
     // Each joint's runs of at least five frames clicked with the root, an x and a y series each
     // ([`super::smooth::estimate_noise`]'s samples, read off the clicks without building them).
     let rel = |f: usize, j: usize| Some(click(&frames[f], j)? - click(&frames[f], 0)?);
@@ -148,15 +158,31 @@ pub fn shot_noise(skeleton: &Skeleton, frames: &[super::FrameObs]) -> f64 {
     }
     let total: usize = series.iter().map(|&(_, s, e)| 2 * (e - s - 4)).sum();
     let stride = noise_stride(total);
-    let mut samples = Vec::with_capacity(total / stride + 2 * series.len());
-    for &(j, s, e) in &series {
-        let at = |f: usize| rel(f, j).unwrap_or(DVec2::NAN);
-        for axis in 0..2 {
-            samples.extend((s..e - 4).step_by(stride).map(|w| {
-                let v: [f64; 5] = std::array::from_fn(|k| at(w + k)[axis]);
-                fourth_difference(&v).abs()
-            }));
+    let samples_of = |series: &[(usize, usize, usize)], out: &mut Vec<f64>| {
+        for &(j, s, e) in series {
+            let at = |f: usize| rel(f, j).unwrap_or(DVec2::NAN);
+            for axis in 0..2 {
+                out.extend((s..e - 4).step_by(stride).map(|w| {
+                    let v: [f64; 5] = std::array::from_fn(|k| at(w + k)[axis]);
+                    fourth_difference(&v).abs()
+                }));
+            }
         }
+    };
+    let mut samples = Vec::with_capacity(total / stride + 2 * series.len());
+    if parallel && frames.len() * skeleton.len() >= 4000 {
+        let halves = series.split_at(series.len() / 2);
+        let parts = [OnceLock::new(), OnceLock::new()];
+        run_graph(&[vec![], vec![]], true, |t| {
+            let mut out = Vec::with_capacity(total / stride / 2 + series.len());
+            samples_of(if t == 0 { halves.0 } else { halves.1 }, &mut out);
+            let _ = parts[t].set(out);
+        });
+        for part in parts {
+            samples.extend(part.into_inner().unwrap_or_default());
+        }
+    } else {
+        samples_of(&series, &mut samples);
     }
     // A relative track carries the noise of two clicks.
     noise_of_samples(samples) / std::f64::consts::SQRT_2
