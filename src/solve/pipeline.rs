@@ -13,8 +13,8 @@ use super::root::RootPlan;
 use super::scale::{estimate_scales, ScaleEstimate};
 use super::shot::{ShotInput, ShotSolution};
 use super::temporal::{
-    root_track, shot_noise, shot_noise_on, smoothed_click, smoothed_noise, smoothed_track, smoothed_tracks,
-    solve_shot_with_tracks, Motion, TemporalParams, Tracks, SCALE_XY_GAIN,
+    root_track, shot_noise, shot_noise_on, smoothed_click, smoothed_noise, smoothed_track,
+    smoothed_tracks, solve_shot_with_tracks, Motion, TemporalParams, Tracks, SCALE_XY_GAIN,
 };
 use super::{FrameObs, Scales};
 use crate::skeleton::Skeleton;
@@ -308,10 +308,13 @@ fn solve_held(
     // The merged clicks' own noise (a drawing's clicks averaged have less).
     let smoothing = user_smoothing.unwrap_or_else(|| {
         let user = merged_options.pixels_per_unit.is_some();
-        noise_smoothing(shot_noise_on(skeleton, &merged_clicks, true), no_triples, user)
+        noise_smoothing(
+            shot_noise_on(skeleton, &merged_clicks, true),
+            no_triples,
+            user,
+        )
     });
-    let exact_scales =
-        estimate.scales(merged_options.pixels_per_unit, &options.segment_scales)?;
+    let exact_scales = estimate.scales(merged_options.pixels_per_unit, &options.segment_scales)?;
     let mut solved = solve_smoothed(
         skeleton,
         merged_frames.as_deref().unwrap_or(&merged_clicks),
