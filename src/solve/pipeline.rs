@@ -13,8 +13,8 @@ use super::root::RootPlan;
 use super::scale::{estimate_scales, ScaleEstimate};
 use super::shot::{ShotInput, ShotSolution};
 use super::temporal::{
-    root_track, shot_noise, shot_noise_on, smoothed_click, smoothed_noise, smoothed_track,
-    smoothed_tracks, solve_shot_with_tracks, Motion, TemporalParams, Tracks, SCALE_XY_GAIN,
+    root_track, shot_noise, smoothed_click, smoothed_noise, smoothed_track_each, smoothed_tracks,
+    solve_shot_with_tracks, Motion, TemporalParams, Tracks, SCALE_XY_GAIN,
 };
 use super::{FrameObs, Scales};
 use crate::skeleton::Skeleton;
@@ -308,11 +308,7 @@ fn solve_held(
     // The merged clicks' own noise (a drawing's clicks averaged have less).
     let smoothing = user_smoothing.unwrap_or_else(|| {
         let user = merged_options.pixels_per_unit.is_some();
-        noise_smoothing(
-            shot_noise_on(skeleton, &merged_clicks, true),
-            no_triples,
-            user,
-        )
+        noise_smoothing(shot_noise(skeleton, &merged_clicks), no_triples, user)
     });
     let exact_scales = estimate.scales(merged_options.pixels_per_unit, &options.segment_scales)?;
     let mut solved = solve_smoothed(
@@ -409,10 +405,8 @@ fn track_scale(skeleton: &Skeleton, frames: &[FrameObs], sm: &Smoothed) -> Optio
 /// A piece of [`smoothed`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Piece {
-    /// A joint's track for the solve.
-    Track(usize),
-    /// A joint's track for the scale estimate.
-    ScaleTrack(usize),
+    /// A joint's track for the scale estimate, and for the solve (when it is wanted).
+    Tracks(usize),
     /// The noise left in the scale estimate's tracks.
     Rest,
     /// The bound of the bone ending at a joint.
@@ -448,7 +442,7 @@ fn smoothed_for(
     let nj = skeleton.len();
     let parent = |j: usize| skeleton.joints[j].parent;
     let pieces: Vec<Piece> = (1..nj)
-        .map(Piece::ScaleTrack)
+        .map(Piece::Tracks)
         .chain([Piece::Rest])
         .chain(
             skeleton
@@ -456,16 +450,13 @@ fn smoothed_for(
                 .filter(|&j| parent(j).is_some())
                 .map(Piece::Bound),
         )
-        .chain((1..nj).filter(|_| xy_gain.is_some()).map(Piece::Track))
         .collect();
     let index = |piece: Piece| pieces.iter().position(|&q| q == piece);
     let deps: Vec<Vec<usize>> = pieces
         .iter()
         .map(|&piece| match piece {
-            Piece::Track(_) | Piece::ScaleTrack(_) => Vec::new(),
-            Piece::Rest => (1..nj)
-                .filter_map(|j| index(Piece::ScaleTrack(j)))
-                .collect(),
+            Piece::Tracks(_) => Vec::new(),
+            Piece::Rest => (1..nj).filter_map(|j| index(Piece::Tracks(j))).collect(),
             Piece::Bound(_) => index(Piece::Rest).into_iter().collect(),
         })
         .collect();
@@ -476,19 +467,21 @@ fn smoothed_for(
     let rest = OnceLock::new();
     let bound: Vec<OnceLock<Option<(f64, bool)>>> = (0..nj).map(|_| OnceLock::new()).collect();
     run_graph(&deps, frames.len() * nj >= 4000, |t| match pieces[t] {
-        Piece::Track(j) => {
-            if let Some(gain) = xy_gain {
-                let _ = track[j].set(smoothed_track(frames, j, noise_px, gain, Motion::Pose));
-            }
-        }
-        Piece::ScaleTrack(j) => {
-            let _ = scale_track[j].set(smoothed_track(
-                frames,
-                j,
-                noise_px,
-                SCALE_XY_GAIN,
-                Motion::Scale,
-            ));
+        Piece::Tracks(j) => {
+            let scale = (SCALE_XY_GAIN, Motion::Scale);
+            let t = match xy_gain {
+                None => {
+                    let [t] = smoothed_track_each(frames, j, noise_px, [scale]);
+                    t
+                }
+                Some(gain) => {
+                    let [t, solve] =
+                        smoothed_track_each(frames, j, noise_px, [scale, (gain, Motion::Pose)]);
+                    let _ = track[j].set(solve);
+                    t
+                }
+            };
+            let _ = scale_track[j].set(t);
         }
         Piece::Rest => {
             let lam: Vec<f64> = scale_track

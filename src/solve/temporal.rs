@@ -135,54 +135,47 @@ fn relative_track(frames: &[super::FrameObs], j: usize) -> Vec<Option<DVec2>> {
 /// to the root (the body's own travel, a jump, a fall, is not noise; the relative tracks of the
 /// trunk move slowly).
 pub fn shot_noise(skeleton: &Skeleton, frames: &[super::FrameObs]) -> f64 {
-    shot_noise_on(skeleton, frames, false)
-}
-
-/// [`shot_noise`], its samples read on two threads when `parallel` and the shot is long enough
-/// to pay (the same samples either way).
-pub(crate) fn shot_noise_on(
-    skeleton: &Skeleton,
-    frames: &[super::FrameObs],
-    parallel: bool,
-) -> f64 {
-    // Each joint's runs of at least five frames clicked with the root, an x and a y series each
-    // ([`super::smooth::estimate_noise`]'s samples, read off the clicks without building them).
-    let rel = |f: usize, j: usize| Some(click(&frames[f], j)? - click(&frames[f], 0)?);
+    let (nf, nj) = (frames.len(), skeleton.len());
+    // Every joint's track relative to the root, and its runs of at least five frames clicked
+    // with the root: an x and a y series each ([`super::smooth::estimate_noise`]'s samples,
+    // read off the tracks without building the series).
+    let root: Vec<Option<DVec2>> = frames.iter().map(|o| click(o, 0)).collect();
+    let mut rel = vec![DVec2::NAN; nf * nj];
     let mut series: Vec<(usize, usize, usize)> = Vec::new();
-    for j in 1..skeleton.len() {
-        for (s, e) in runs(frames.len(), |f| rel(f, j).is_some()) {
-            if e - s >= 5 {
-                series.push((j, s, e));
+    for j in 1..nj {
+        let track = &mut rel[j * nf..(j + 1) * nf];
+        let mut start = None;
+        for f in 0..=nf {
+            let here = (f < nf)
+                .then(|| Some(click(&frames[f], j)? - root[f]?))
+                .flatten();
+            match (here, start) {
+                (Some(v), _) => {
+                    track[f] = v;
+                    start = start.or(Some(f));
+                }
+                (None, Some(s)) => {
+                    if f - s >= 5 {
+                        series.push((j, s, f));
+                    }
+                    start = None;
+                }
+                (None, None) => {}
             }
         }
     }
     let total: usize = series.iter().map(|&(_, s, e)| 2 * (e - s - 4)).sum();
     let stride = noise_stride(total);
-    let samples_of = |series: &[(usize, usize, usize)], out: &mut Vec<f64>| {
-        for &(j, s, e) in series {
-            let at = |f: usize| rel(f, j).unwrap_or(DVec2::NAN);
-            for axis in 0..2 {
-                out.extend((s..e - 4).step_by(stride).map(|w| {
-                    let v: [f64; 5] = std::array::from_fn(|k| at(w + k)[axis]);
-                    fourth_difference(&v).abs()
-                }));
-            }
-        }
-    };
     let mut samples = Vec::with_capacity(total / stride + 2 * series.len());
-    if parallel && frames.len() * skeleton.len() >= 4000 {
-        let halves = series.split_at(series.len() / 2);
-        let parts = [OnceLock::new(), OnceLock::new()];
-        run_graph(&[vec![], vec![]], true, |t| {
-            let mut out = Vec::with_capacity(total / stride / 2 + series.len());
-            samples_of(if t == 0 { halves.0 } else { halves.1 }, &mut out);
-            let _ = parts[t].set(out);
-        });
-        for part in parts {
-            samples.extend(part.into_inner().unwrap_or_default());
+    for &(j, s, e) in &series {
+        let track = &rel[j * nf..(j + 1) * nf];
+        let coords: [fn(DVec2) -> f64; 2] = [|p| p.x, |p| p.y];
+        for coord in coords {
+            samples.extend((s..e - 4).step_by(stride).map(|w| {
+                let v: [f64; 5] = std::array::from_fn(|k| coord(track[w + k]));
+                fourth_difference(&v).abs()
+            }));
         }
-    } else {
-        samples_of(&series, &mut samples);
     }
     // A relative track carries the noise of two clicks.
     noise_of_samples(samples) / std::f64::consts::SQRT_2
@@ -233,7 +226,11 @@ pub(crate) fn strength(xs: &[f64], ys: &[f64], noise_var: f64, gain: f64, motion
 /// threes 18.6 / 45.0 and 16.7 / 50.0 (17.4 / 47.1). Taking the larger of the two whatever their
 /// noise: on ones 12.7 / 38.2.
 pub(crate) fn motion_power(xs: &[f64], ys: &[f64], noise_var: f64) -> f64 {
-    let one = motion_power_one_frame(xs, ys, noise_var);
+    motion_power_given_one(motion_power_one_frame(xs, ys, noise_var), xs, ys, noise_var)
+}
+
+/// [`motion_power`] where [`motion_power_one_frame`] is `one`.
+fn motion_power_given_one(one: f64, xs: &[f64], ys: &[f64], noise_var: f64) -> f64 {
     if xs.len() < 5 {
         return one;
     }
@@ -366,24 +363,48 @@ pub(crate) fn smoothed_track(
     gain: f64,
     motion: Motion,
 ) -> (Vec<Option<DVec2>>, f64) {
+    let [one] = smoothed_track_each(frames, j, noise_px, [(gain, motion)]);
+    one
+}
+
+/// [`smoothed_track`] with each of `wants` (gain, motion), joint `j`'s clicks read and their
+/// motion measured once.
+pub(crate) fn smoothed_track_each<const K: usize>(
+    frames: &[super::FrameObs],
+    j: usize,
+    noise_px: f64,
+    wants: [(f64, Motion); K],
+) -> [(Vec<Option<DVec2>>, f64); K] {
     let nf = frames.len();
     let noise_var = 2.0 * noise_px * noise_px;
-    let mut track = vec![None; nf];
+    let mut out: [(Vec<Option<DVec2>>, f64); K] = std::array::from_fn(|_| (vec![None; nf], 0.0));
     let at = relative_track(frames, j);
-    let mut used = 0.0;
     for (s, e) in runs(nf, |f| at[f].is_some()) {
         let mut xs: Vec<f64> = at[s..e].iter().flatten().map(|p| p.x).collect();
         let mut ys: Vec<f64> = at[s..e].iter().flatten().map(|p| p.y).collect();
-        let lam = strength(&xs, &ys, noise_var, gain, motion);
-        if lam > 0.0 {
-            smooth_pair(&mut xs, &mut ys, lam);
-        }
-        used = lam;
-        for f in s..e {
-            track[f] = Some(DVec2::new(xs[f - s], ys[f - s]));
+        let (n, one) = (xs.len(), motion_power_one_frame(&xs, &ys, noise_var));
+        for (k, ((track, used), &(gain, motion))) in out.iter_mut().zip(&wants).enumerate() {
+            let power = match motion {
+                Motion::Pose => motion_power_given_one(one, &xs, &ys, noise_var),
+                Motion::Scale => one,
+            };
+            let lam = strength_of(power, n, noise_var, gain);
+            // The last of them smooths the clicks themselves.
+            let (mut sx, mut sy) = if k + 1 == K {
+                (std::mem::take(&mut xs), std::mem::take(&mut ys))
+            } else {
+                (xs.clone(), ys.clone())
+            };
+            if lam > 0.0 {
+                smooth_pair(&mut sx, &mut sy, lam);
+            }
+            *used = lam;
+            for f in s..e {
+                track[f] = Some(DVec2::new(sx[f - s], sy[f - s]));
+            }
         }
     }
-    (track, used)
+    out
 }
 
 /// The noise left in a smoothed click ([`smoothed_click`]; pixels, a typical value), from every
