@@ -69,13 +69,15 @@ pub fn held_runs(frames: &[FrameObs], noise_px: f64) -> Vec<(usize, usize)> {
     let mut start = 0;
     while start < n {
         let mut end = start + 1;
-        let mut bits = frames[start].depth.clone();
+        // The bits set so far in the run (copied once it grows).
+        let mut bits: Option<Vec<Option<Depth>>> = None;
         if limit > 0.0 && limit.is_finite() {
             while end < n
                 && same(&frames[start], &frames[end])
-                && same(&frames[end - 1], &frames[end])
-                && agree(&bits, &frames[end])
+                && (end - 1 == start || same(&frames[end - 1], &frames[end]))
+                && agree(bits.as_deref().unwrap_or(&frames[start].depth), &frames[end])
             {
+                let bits = bits.get_or_insert_with(|| frames[start].depth.clone());
                 for (b, d) in bits.iter_mut().zip(&frames[end].depth) {
                     *b = b.or(*d);
                 }
@@ -118,6 +120,16 @@ pub fn merge(frames: &[FrameObs], runs: &[(usize, usize)], joints: usize) -> Vec
     // Runs are independent: two threads share a long shot.
     map_chunks(runs.len(), runs.len() * joints >= 4000, |k| {
         let (a, b) = runs[k];
+        let f = &frames[a];
+        // A frame on its own is its own mean (when it has a click or none for every joint and
+        // every click is a number).
+        if b == a + 1
+            && f.points.len() == joints
+            && f.depth.len() == joints
+            && f.points.iter().flatten().all(|p| p.is_finite())
+        {
+            return f.clone();
+        }
         let mut o = FrameObs::empty(joints);
         for j in 0..joints {
             let (mut sum, mut count) = (DVec2::ZERO, 0usize);
