@@ -75,7 +75,10 @@ pub fn held_runs(frames: &[FrameObs], noise_px: f64) -> Vec<(usize, usize)> {
             while end < n
                 && same(&frames[start], &frames[end])
                 && (end - 1 == start || same(&frames[end - 1], &frames[end]))
-                && agree(bits.as_deref().unwrap_or(&frames[start].depth), &frames[end])
+                && agree(
+                    bits.as_deref().unwrap_or(&frames[start].depth),
+                    &frames[end],
+                )
             {
                 let bits = bits.get_or_insert_with(|| frames[start].depth.clone());
                 for (b, d) in bits.iter_mut().zip(&frames[end].depth) {
