@@ -169,9 +169,40 @@ pub fn choose_candidate(cands: &[f64], bound: Option<f64>, tol: f64) -> Option<f
 /// are drawn longer than the global scale allows.
 pub fn estimate_scales(skeleton: &Skeleton, frames: &[FrameObs]) -> ScaleEstimate {
     let ones = vec![1.0; skeleton.segments.len()];
+    // Each bone's drawn length over its length ([`bone_ratio`] at segment factors of 1), once
+    // per frame: the frame's bound, and the longest of each segment's bones.
+    let bones: Vec<(usize, usize, f64)> = skeleton
+        .bones()
+        .filter_map(|j| {
+            let p = skeleton.joints[j].parent?;
+            let r = skeleton.bone_length(j);
+            (r > 0.0).then_some((j, p, r))
+        })
+        .collect();
+    let mut ratio: Vec<Option<f64>> = vec![None; skeleton.len()];
+    let mut segment_worst: Vec<Option<f64>> = vec![None; skeleton.segments.len()];
     let frame_bounds: Vec<Option<f64>> = frames
         .iter()
-        .map(|f| scale_bound(skeleton, f, &ones))
+        .map(|f| {
+            let mut best: Option<f64> = None;
+            for &(j, p, r) in &bones {
+                let (Some(Some(a)), Some(Some(b))) = (f.points.get(j), f.points.get(p)) else {
+                    ratio[j] = None;
+                    continue;
+                };
+                let v = (*a - *b).length() / r;
+                ratio[j] = v.is_finite().then_some(v);
+                if let Some(v) = ratio[j] {
+                    best = Some(best.map_or(v, |x: f64| x.max(v)));
+                }
+            }
+            for (seg, worst) in skeleton.segments.iter().zip(&mut segment_worst) {
+                for v in seg.bones.iter().filter_map(|&j| ratio[j]) {
+                    *worst = Some(worst.map_or(v, |w: f64| w.max(v)));
+                }
+            }
+            best
+        })
         .collect();
     let bound = frame_bounds.iter().flatten().copied().reduce(f64::max);
     let triples = skeleton.all_rigid_triples();
@@ -214,15 +245,7 @@ pub fn estimate_scales(skeleton: &Skeleton, frames: &[FrameObs]) -> ScaleEstimat
     .filter(|p| p.is_finite() && *p > 0.0);
     let mut segments = ones.clone();
     if let Some(ppu) = pixels_per_unit {
-        for (si, seg) in skeleton.segments.iter().enumerate() {
-            let mut worst: Option<f64> = None;
-            for f in frames {
-                for &j in &seg.bones {
-                    if let Some(v) = bone_ratio(skeleton, f, &ones, j) {
-                        worst = Some(worst.map_or(v, |w: f64| w.max(v)));
-                    }
-                }
-            }
+        for (si, worst) in segment_worst.iter().enumerate() {
             if let Some(w) = worst {
                 segments[si] = (w / ppu).max(1.0);
             }
