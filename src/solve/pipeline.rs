@@ -316,7 +316,8 @@ fn solve_held(
         merged_frames.as_deref().unwrap_or(&merged_clicks),
         &merge_times(times, runs),
         &merged_options,
-        estimate.clone(),
+        // Its per-frame figures pass through untouched: what each frame's clicks say.
+        estimate,
         exact_scales,
         smoothing,
     )?;
@@ -324,15 +325,12 @@ fn solve_held(
     if shot_ppu.is_some() {
         solved.estimate.pixels_per_unit = shot_ppu;
     }
-    // Per frame, what each frame's clicks say.
-    solved.estimate.bound = estimate.bound;
-    solved.estimate.frame_bounds = estimate.frame_bounds;
-    solved.estimate.frame_triples = estimate.frame_triples;
     Some(solved)
 }
 
 /// The solve of `frames` with the click noise `smoothing` (pixels per coordinate), from the first
-/// scale estimate and the scales it gives (those used when `smoothing` is 0).
+/// scale estimate and the scales it gives (those used when `smoothing` is 0). Of the estimate it
+/// reports, only the global scale and the segments' factors are its own.
 fn solve_smoothed(
     skeleton: &Skeleton,
     frames: &[FrameObs],
