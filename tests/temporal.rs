@@ -26,14 +26,10 @@ fn shot(file: &str, yaw: f64, noise: f64, seed: u64, frames: usize) -> Shot {
         pixels_per_unit: 500.0 / skel.rest_span(),
         center: DVec2::new(960.0, 540.0),
     };
-    let mut rng = Rng::new(seed);
     let worlds: Vec<Vec<DVec3>> = (0..data.frame_count().min(frames))
         .map(|f| data.world_positions(f))
         .collect();
-    let obs = worlds
-        .iter()
-        .map(|w| observe(&skel, w, &view, noise, &mut rng))
-        .collect();
+    let obs = observed(&skel, &worlds, &view, noise, seed);
     let times = (0..worlds.len())
         .map(|f| f as f64 * data.frame_time)
         .collect();
@@ -47,6 +43,21 @@ fn shot(file: &str, yaw: f64, noise: f64, seed: u64, frames: usize) -> Shot {
 }
 
 /// Mean root-relative error, mm on a 1.7 m figure.
+/// Every frame of `worlds` clicked in `view` with `noise` px (draws from `seed`), all bits given.
+fn observed(
+    skel: &Skeleton,
+    worlds: &[Vec<DVec3>],
+    view: &View,
+    noise: f64,
+    seed: u64,
+) -> Vec<FrameObs> {
+    let mut rng = Rng::new(seed);
+    worlds
+        .iter()
+        .map(|w| observe(skel, w, view, noise, &mut rng))
+        .collect()
+}
+
 fn mean_error(s: &Shot, poses: &[celcap::solve::FramePose]) -> f64 {
     let span = s.skel.rest_span();
     let (mut sum, mut n) = (0.0, 0usize);
@@ -275,11 +286,7 @@ fn solve_from_first_bits_with(
     seed: u64,
     options: &SolveOptions,
 ) -> (Vec<Vec<Option<Depth>>>, celcap::solve::Solved) {
-    let mut rng = Rng::new(seed);
-    let mut obs: Vec<FrameObs> = worlds
-        .iter()
-        .map(|w| observe(skel, w, view, noise, &mut rng))
-        .collect();
+    let mut obs = observed(skel, worlds, view, noise, seed);
     let truth = obs.iter().map(|o| o.depth.clone()).collect();
     for o in obs.iter_mut().skip(1) {
         o.depth.iter_mut().for_each(|d| *d = None);
@@ -509,11 +516,7 @@ fn held_drawings_and_snaps_are_not_blurred() {
         .flat_map(|&f| std::iter::repeat_n(f, 12))
         .collect();
     let worlds: Vec<Vec<DVec3>> = order.iter().map(|&f| s.worlds[f].clone()).collect();
-    let mut rng = Rng::new(11);
-    let obs: Vec<FrameObs> = worlds
-        .iter()
-        .map(|w| observe(&s.skel, w, &s.view, 1.0, &mut rng))
-        .collect();
+    let obs = observed(&s.skel, &worlds, &s.view, 1.0, 11);
     let times: Vec<f64> = (0..worlds.len()).map(|f| f as f64 / 24.0).collect();
     let held = Shot {
         skel: s.skel.clone(),
@@ -1058,11 +1061,7 @@ fn held_drawings_leave_each_frame_its_own_scale_figures() {
         .chain(&s.worlds[60..])
         .cloned()
         .collect();
-    let mut rng = Rng::new(3);
-    let obs: Vec<FrameObs> = worlds
-        .iter()
-        .map(|w| observe(&s.skel, w, &s.view, 1.0, &mut rng))
-        .collect();
+    let obs = observed(&s.skel, &worlds, &s.view, 1.0, 3);
     let times: Vec<f64> = (0..obs.len()).map(|f| f as f64 / 24.0).collect();
     let solved = solve_observations(&s.skel, &obs, &times, &SolveOptions::default()).unwrap();
     let poses = &solved.solution.poses;
