@@ -135,44 +135,30 @@ fn relative_track(frames: &[super::FrameObs], j: usize) -> Vec<Option<DVec2>> {
 /// to the root (the body's own travel, a jump, a fall, is not noise; the relative tracks of the
 /// trunk move slowly).
 pub fn shot_noise(skeleton: &Skeleton, frames: &[super::FrameObs]) -> f64 {
-    let (nf, nj) = (frames.len(), skeleton.len());
-    // Every joint's track relative to the root, and its runs of at least five frames clicked
-    // with the root: an x and a y series each ([`super::smooth::estimate_noise`]'s samples,
-    // read off the tracks without building the series).
-    let root: Vec<Option<DVec2>> = frames.iter().map(|o| click(o, 0)).collect();
-    let mut rel = vec![DVec2::NAN; nf * nj];
-    let mut series: Vec<(usize, usize, usize)> = Vec::new();
-    for j in 1..nj {
-        let track = &mut rel[j * nf..(j + 1) * nf];
-        let mut start = None;
-        for f in 0..=nf {
-            let here = (f < nf)
-                .then(|| Some(click(&frames[f], j)? - root[f]?))
-                .flatten();
-            match (here, start) {
-                (Some(v), _) => {
-                    track[f] = v;
-                    start = start.or(Some(f));
-                }
-                (None, Some(s)) => {
-                    if f - s >= 5 {
-                        series.push((j, s, f));
-                    }
-                    start = None;
-                }
-                (None, None) => {}
-            }
-        }
-    }
+    // Each joint's runs of at least five frames clicked with the root, an x and a y series each
+    // ([`super::smooth::estimate_noise`]'s samples, read off the tracks without copying them).
+    let tracks: Vec<Vec<Option<DVec2>>> = (1..skeleton.len())
+        .map(|j| relative_track(frames, j))
+        .collect();
+    let series: Vec<(usize, usize, usize)> = tracks
+        .iter()
+        .enumerate()
+        .flat_map(|(k, at)| {
+            runs(frames.len(), |f| at[f].is_some())
+                .into_iter()
+                .filter(|(s, e)| e - s >= 5)
+                .map(move |(s, e)| (k, s, e))
+        })
+        .collect();
     let total: usize = series.iter().map(|&(_, s, e)| 2 * (e - s - 4)).sum();
     let stride = noise_stride(total);
     let mut samples = Vec::with_capacity(total / stride + 2 * series.len());
-    for &(j, s, e) in &series {
-        let track = &rel[j * nf..(j + 1) * nf];
+    for &(k, s, e) in &series {
+        let at = |f: usize| tracks[k][f].unwrap_or(DVec2::NAN);
         let coords: [fn(DVec2) -> f64; 2] = [|p| p.x, |p| p.y];
         for coord in coords {
             samples.extend((s..e - 4).step_by(stride).map(|w| {
-                let v: [f64; 5] = std::array::from_fn(|k| coord(track[w + k]));
+                let v: [f64; 5] = std::array::from_fn(|i| coord(at(w + i)));
                 fourth_difference(&v).abs()
             }));
         }
