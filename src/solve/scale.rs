@@ -168,7 +168,6 @@ pub fn choose_candidate(cands: &[f64], bound: Option<f64>, tol: f64) -> Option<f
 /// without triples, the bound itself. A segment's factor is raised above 1 only when its bones
 /// are drawn longer than the global scale allows.
 pub fn estimate_scales(skeleton: &Skeleton, frames: &[FrameObs]) -> ScaleEstimate {
-    let ones = vec![1.0; skeleton.segments.len()];
     // Each bone's drawn length over its length ([`bone_ratio`] at segment factors of 1), once
     // per frame: the frame's bound, and the longest of each segment's bones.
     let bones: Vec<(usize, usize, f64)> = skeleton
@@ -243,7 +242,7 @@ pub fn estimate_scales(skeleton: &Skeleton, frames: &[FrameObs]) -> ScaleEstimat
     }
     // Bones all drawn with zero length say nothing about the scale.
     .filter(|p| p.is_finite() && *p > 0.0);
-    let mut segments = ones.clone();
+    let mut segments = vec![1.0; skeleton.segments.len()];
     if let Some(ppu) = pixels_per_unit {
         for (si, worst) in segment_worst.iter().enumerate() {
             if let Some(w) = worst {
