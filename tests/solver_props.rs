@@ -3,7 +3,7 @@
 //! scale from exact clicks; the bound holds; nothing non-finite ever comes out.
 
 use celcap::skeleton::Skeleton;
-use celcap::solve::scale::{scale_bound, scale_candidates_from_triple};
+use celcap::solve::scale::{candidate_variance, scale_bound, scale_candidates_from_triple};
 use celcap::solve::{solve_frame, Depth, FrameObs, OrbitCamera, Scales};
 use celcap::synth::{observe, to_view, Rng, View};
 use glam::{DMat3, DQuat, DVec2, DVec3};
@@ -89,6 +89,69 @@ proptest! {
         prop_assume!(r.iter().all(|&x| x > 0.05) && area2d > 0.05 * area3d && area3d > 1e-2);
         let c = scale_candidates_from_triple(uv, r);
         prop_assert!(c.iter().any(|&x| (x - ppu).abs() <= 1e-5 * ppu), "{c:?} lacks {ppu}");
+    }
+
+    #[test]
+    fn a_candidates_variance_is_how_it_moves_with_the_clicks(
+        tri in prop::array::uniform3(prop::array::uniform3(-1.0f64..1.0)),
+        rot in prop::array::uniform3(-3.2f64..3.2),
+        ppu in 5.0f64..2000.0,
+    ) {
+        let q = DQuat::from_euler(glam::EulerRot::ZXY, rot[0], rot[1], rot[2]);
+        let p = tri.map(|t| q * DVec3::from(t));
+        let r = [p[0].distance(p[1]), p[1].distance(p[2]), p[2].distance(p[0])];
+        let uv = p.map(|x| DVec2::new(x.x * ppu, -x.y * ppu));
+        let area2d = (uv[1] - uv[0]).perp_dot(uv[2] - uv[0]).abs() / (ppu * ppu);
+        let area3d = (p[1] - p[0]).cross(p[2] - p[0]).length();
+        prop_assume!(r.iter().all(|&x| x > 0.05) && area2d > 0.05 * area3d && area3d > 1e-2);
+        let c = scale_candidates_from_triple(uv, r);
+        // Away from a double root, where the candidate's slope is steep.
+        prop_assume!(c.len() == 2 && c[1] > 1.05 * c[0]);
+        let ppu = c.iter().copied().min_by(|a, b| (a - ppu).abs().total_cmp(&(b - ppu).abs())).unwrap();
+        // Central differences over the six click coordinates, the same root followed.
+        let h = 1e-5 * ppu;
+        let at = |uv: [DVec2; 3]| {
+            scale_candidates_from_triple(uv, r)
+                .into_iter()
+                .min_by(|a, b| (a - ppu).abs().total_cmp(&(b - ppu).abs()))
+                .unwrap()
+        };
+        let mut fd = 0.0;
+        for i in 0..3 {
+            for d in [DVec2::X, DVec2::Y] {
+                let (mut up, mut down) = (uv, uv);
+                up[i] += h * d;
+                down[i] -= h * d;
+                let g = (at(up) - at(down)) / (2.0 * h) / ppu;
+                fd += g * g;
+            }
+        }
+        let v = candidate_variance(uv, r, ppu);
+        prop_assert!((v - fd).abs() <= 1e-3 * fd, "{v} against {fd}");
+    }
+
+    #[test]
+    fn a_candidate_the_clicks_do_not_fix_has_no_weight(
+        a in prop::array::uniform2(-100.0f64..100.0),
+        b in prop::array::uniform2(-100.0f64..100.0),
+        c in prop::array::uniform2(-100.0f64..100.0),
+        r in prop::array::uniform3(0.1f64..2.0),
+    ) {
+        let uv = [DVec2::from(a), DVec2::from(b), DVec2::from(c)];
+        let cands = scale_candidates_from_triple(uv, r);
+        for &p in &cands {
+            let v = candidate_variance(uv, r, p);
+            prop_assert!(v >= 0.0, "{v}");
+        }
+        // The vertex of a quadratic without a real root: its slope there is 0.
+        let k = r[2] * r[2] - r[0] * r[0] - r[1] * r[1];
+        let (a2, b2, c2) = ((uv[0] - uv[1]).length_squared(), (uv[1] - uv[2]).length_squared(), (uv[2] - uv[0]).length_squared());
+        let m = a2 + b2 - c2;
+        let qa = 4.0 * a2 * b2 - m * m;
+        let qb = -(4.0 * (a2 * r[1] * r[1] + b2 * r[0] * r[0]) + 2.0 * k * m);
+        let t = -qb / (2.0 * qa);
+        prop_assume!(t > 0.0 && t.is_finite());
+        prop_assert_eq!(candidate_variance(uv, r, 1.0 / t.sqrt()), f64::INFINITY);
     }
 
     #[test]

@@ -9,7 +9,9 @@
 
 use glam::DVec2;
 
-use super::scale::{choose_candidate, median, scale_candidates_from_triple, weighted_median};
+use super::scale::{
+    candidate_variance, choose_candidate, median, scale_candidates_from_triple, weighted_median,
+};
 use super::smooth::smooth_pair;
 use super::temporal::{strength, variance_ratio, Motion};
 use super::{FrameObs, Scales};
@@ -126,43 +128,42 @@ pub(crate) fn bone_bound(
     Some((v, best_noise <= MAX_REL_NOISE * best))
 }
 
-/// The median over frames of the three-point estimates on the clicks `click(f, j)` (frame f of
-/// `nf`, joint j), each frame's candidates chosen against `bound` and weighed by the square of
-/// their triangle's shortest side (the inverse of their relative noise's variance).
+/// The weighted median over frames and rigid triples of the three-point estimates on the clicks
+/// `click(f, j)` (frame f of `nf`, joint j), each chosen against `bound` and weighed by the
+/// inverse of its variance under click noise ([`candidate_variance`]): a small triangle (the
+/// fingers of a hand, a few pixels a side), one nearly straight (a neck beside the collar
+/// bones' common point) or one seen nearly edge-on says little, and one frame's such candidates
+/// would outvote the pelvis and chest in a plain median.
 pub(crate) fn triple_median_of(
     skeleton: &Skeleton,
     nf: usize,
     click: impl Fn(usize, usize) -> Option<DVec2>,
     bound: Option<f64>,
 ) -> Option<f64> {
-    let triples = skeleton.all_rigid_triples();
+    let triples: Vec<([usize; 3], [f64; 3])> = skeleton
+        .all_rigid_triples()
+        .into_iter()
+        // Only triples inside one segment (or the global scale) measure the global scale.
+        .filter(|t| skeleton.joints[t[2]].segment == skeleton.joints[t[1]].segment)
+        .map(|t| (t, skeleton.triple_lengths(t)))
+        .collect();
     let mut all = Vec::new();
     for f in 0..nf {
-        let mut mine = Vec::new();
-        for t in &triples {
-            let seg = skeleton.joints[t[1]].segment;
-            if skeleton.joints[t[2]].segment != seg {
-                continue;
-            }
+        for &(t, sides) in &triples {
             let (Some(a), Some(b), Some(c)) = (click(f, t[0]), click(f, t[1]), click(f, t[2]))
             else {
                 continue;
             };
-            let sides = skeleton.triple_lengths(*t);
             let cands = scale_candidates_from_triple([a, b, c], sides);
-            if let Some(c) = choose_candidate(&cands, bound, 0.02) {
-                // A small triangle's candidate is as noisy as the clicks against its size: the
-                // fingers of a hand (ten triangles of a few pixels each) would outvote the
-                // pelvis and chest in a plain median.
-                let short = sides[0].min(sides[1]).min(sides[2]);
-                mine.push((c, short * short));
+            if let Some(ppu) = choose_candidate(&cands, bound, 0.02) {
+                let var = candidate_variance([a, b, c], sides, ppu);
+                if var > 0.0 && var.is_finite() {
+                    all.push((ppu, 1.0 / var));
+                }
             }
         }
-        if let Some(m) = weighted_median(&mut mine) {
-            all.push(m);
-        }
     }
-    median(&mut all)
+    weighted_median(&mut all)
 }
 
 /// How far the clicks are from a rigid skeleton at these scales: the median over rigid triples
@@ -221,4 +222,52 @@ pub fn misfit(skeleton: &Skeleton, frames: &[FrameObs], scales: &Scales) -> (Opt
         }
     }
     (median(&mut res), excess)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::synth::Rng;
+    use glam::{DQuat, DVec3};
+
+    /// A pelvis of three short bones (triangles 0.5 a side) and, above it, a joint with two
+    /// children nearly in line (a triangle 1 and 2 long, 0.6 degrees from straight): by its size
+    /// it would carry most of each frame's weight, but its three-point candidate swings with
+    /// every click's noise.
+    #[test]
+    fn a_nearly_straight_triangle_does_not_outvote_the_pelvis() {
+        let v = |x: f64, y: f64, z: f64| DVec3::new(x, y, z);
+        let tree = [
+            ("root", None, v(0.0, 0.0, 0.0)),
+            ("a", Some("root"), v(0.5, 0.0, 0.0)),
+            ("b", Some("root"), v(0.0, 0.0, 0.5)),
+            ("s", Some("root"), v(0.0, 0.5, 0.0)),
+            ("c", Some("s"), v(0.0, 1.0, 0.0)),
+            ("d", Some("s"), v(0.02, 2.0, 0.0)),
+        ]
+        .map(|(n, p, o)| (n.to_string(), p.map(str::to_string), o));
+        let skel = Skeleton::from_tree("fan", &tree).unwrap();
+        let ppu = 100.0;
+        let mut rng = Rng::new(3);
+        let rest = skel.rest_positions();
+        let frames: Vec<Vec<DVec2>> = (0..200)
+            .map(|_| {
+                let q = DQuat::from_euler(
+                    glam::EulerRot::YXZ,
+                    rng.uniform() * std::f64::consts::TAU,
+                    rng.uniform() - 0.5,
+                    rng.uniform() - 0.5,
+                );
+                rest.iter()
+                    .map(|&p| {
+                        let w = q * p * ppu;
+                        DVec2::new(w.x + 0.5 * rng.gauss(), -w.y + 0.5 * rng.gauss())
+                    })
+                    .collect()
+            })
+            .collect();
+        let est =
+            triple_median_of(&skel, frames.len(), |f, j| Some(frames[f][j]), Some(ppu)).unwrap();
+        assert!((est / ppu - 1.0).abs() < 0.003, "{est} against {ppu}");
+    }
 }

@@ -59,6 +59,52 @@ pub fn scale_candidates_from_triple(uv: [DVec2; 3], r: [f64; 3]) -> Vec<f64> {
     out
 }
 
+/// How much a candidate `ppu` of [`scale_candidates_from_triple`] on the clicks `uv` moves with
+/// click noise: the variance of its relative error per unit variance of each click coordinate
+/// (first order, the quadratic's root differentiated through its coefficients). Infinite where
+/// the candidate is a double root or the vertex (no real root): the clicks do not fix it. A
+/// small triangle, one nearly straight, or one seen nearly edge-on has a large variance.
+pub fn candidate_variance(uv: [DVec2; 3], r: [f64; 3], ppu: f64) -> f64 {
+    let (e_a, e_b, e_c) = (uv[0] - uv[1], uv[1] - uv[2], uv[2] - uv[0]);
+    let (a2, b2, c2) = (
+        e_a.length_squared(),
+        e_b.length_squared(),
+        e_c.length_squared(),
+    );
+    let (r1, r2, r3) = (r[0] * r[0], r[1] * r[1], r[2] * r[2]);
+    let k = r3 - r1 - r2;
+    let m = a2 + b2 - c2;
+    let qa = 4.0 * a2 * b2 - m * m;
+    let qb = -(4.0 * (a2 * r2 + b2 * r1) + 2.0 * k * m);
+    let t = 1.0 / (ppu * ppu);
+    // dt = -(dqa t^2 + dqb t) / (2 qa t + qb), the coefficients' partials by the drawn squared
+    // sides a2, b2, c2.
+    let slope = 2.0 * qa * t + qb;
+    let steep = slope.abs() > 1e-9 * (2.0 * (qa * t).abs() + qb.abs());
+    if !steep {
+        return f64::INFINITY;
+    }
+    let dt = |dqa: f64, dqb: f64| -(dqa * t * t + dqb * t) / slope;
+    let (da, db, dc) = (
+        dt(4.0 * b2 - 2.0 * m, -(4.0 * r2 + 2.0 * k)),
+        dt(4.0 * a2 - 2.0 * m, -(4.0 * r1 + 2.0 * k)),
+        dt(2.0 * m, 2.0 * k),
+    );
+    // Each point's gradient through the two sides it is on (d|e|^2 = 2 e . de).
+    let g = [
+        2.0 * (da * e_a - dc * e_c),
+        2.0 * (db * e_b - da * e_a),
+        2.0 * (dc * e_c - db * e_b),
+    ];
+    // ppu = t^(-1/2): its relative change is half t's.
+    let v = 0.25 * g.iter().map(|g| g.length_squared()).sum::<f64>() / (t * t);
+    if v.is_finite() {
+        v
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// The lower bound on the global ppu from one frame: max over clicked bones of |Δuv| / (r k),
 /// k the bone's segment factor (so the bound is on the global scale). `None` if no bone with a
 /// non-zero length has both ends clicked.
