@@ -1067,7 +1067,7 @@ fn held_drawings_leave_each_frame_its_own_scale_figures() {
     let poses = &solved.solution.poses;
     assert_eq!(poses.len(), obs.len());
     assert!(poses[60] == poses[63], "the held drawing is solved as one");
-    let own = celcap::solve::scale::estimate_scales(&s.skel, &obs);
+    let own = celcap::solve::scale::estimate_scales(&s.skel, &obs, &[]);
     assert_eq!(solved.estimate.frame_bounds, own.frame_bounds);
     assert_eq!(solved.estimate.frame_triples, own.frame_triples);
 }
@@ -1093,4 +1093,73 @@ fn a_flat_pelvis_turning_round_is_followed_where_the_feet_are_seen_from_the_side
         side_on == 0 && misses.len() <= 4,
         "(yaw, seed, wrong bits): {misses:?}"
     );
+}
+
+/// The cartoon plugin's figure turning round with its head drawn `head` times the model's (every
+/// bone of the plugin is in a segment; the head's rigid triangles are then that many times as
+/// large on screen as the others), clicked at `noise` px from 30 degrees. The estimated global
+/// scale over the true one, and the estimated head factor, the user's head factor `user` given.
+fn cartoon_head_scales(head: f64, noise: f64, user: Option<f64>) -> (f64, f64) {
+    let skel = celcap::skeleton::registry::load_skeleton("cartoon").unwrap();
+    let hs = skel.segment_index("head").unwrap();
+    let mut drawn = skel.clone();
+    for j in drawn.joints.iter_mut().filter(|j| j.segment == Some(hs)) {
+        j.offset *= head;
+    }
+    let view = View {
+        camera: OrbitCamera::new(30.0, 10.0),
+        pixels_per_unit: 500.0 / skel.rest_span(),
+        center: DVec2::new(960.0, 540.0),
+    };
+    let rest = drawn.rest_positions();
+    let worlds: Vec<Vec<DVec3>> = (0..120)
+        .map(|f| {
+            let t = f as f64 / 24.0;
+            let q = glam::DQuat::from_rotation_y(1.5 * t)
+                * glam::DQuat::from_rotation_x(0.2 * (2.0 * t).sin());
+            rest.iter().map(|&p| q * p).collect()
+        })
+        .collect();
+    let obs = observed(&skel, &worlds, &view, noise, 5);
+    let times: Vec<f64> = (0..obs.len()).map(|f| f as f64 / 24.0).collect();
+    let mut segment_scales = vec![None; skel.segments.len()];
+    segment_scales[hs] = user;
+    let options = SolveOptions {
+        segment_scales,
+        ..Default::default()
+    };
+    let solved = solve_observations(&skel, &obs, &times, &options).unwrap();
+    (
+        solved.scales.pixels_per_unit / view.pixels_per_unit,
+        solved.estimate.segments[hs],
+    )
+}
+
+#[test]
+fn a_head_drawn_larger_or_smaller_is_its_segments_factor_not_the_figures_scale() {
+    for head in [0.8, 1.3, 1.6] {
+        // Exact clicks: both exact.
+        let (global, k) = cartoon_head_scales(head, 0.0, None);
+        assert!(
+            (global - 1.0).abs() < 1e-9,
+            "head x{head}: global scale x{global}"
+        );
+        assert!((k - head).abs() < 1e-9, "head x{head}: head factor {k}");
+        // 1 px.
+        let (global, k) = cartoon_head_scales(head, 1.0, None);
+        assert!(
+            (global - 1.0).abs() < 0.01,
+            "head x{head}, 1 px: global scale x{global}"
+        );
+        assert!(
+            (k / head - 1.0).abs() < 0.02,
+            "head x{head}, 1 px: head factor {k}"
+        );
+        // The user's factor for the head: its triangles measure the global scale through it.
+        let (global, _) = cartoon_head_scales(head, 1.0, Some(head));
+        assert!(
+            (global - 1.0).abs() < 0.01,
+            "head x{head} given: global scale x{global}"
+        );
+    }
 }

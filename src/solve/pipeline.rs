@@ -8,9 +8,11 @@ use glam::DVec2;
 
 use super::holds::{expand, held_runs, merge, merge_times};
 use super::par::run_graph;
-use super::robust::{bone_bound, combine, misfit, triple_median_of};
+use super::robust::{bone_bound, combine, misfit, triple_medians_of};
 use super::root::RootPlan;
-use super::scale::{estimate_scales, ScaleEstimate};
+use super::scale::{
+    estimate_scales, global_from_groups, group_bones, segment_factor, GroupScale, ScaleEstimate,
+};
 use super::shot::{ShotInput, ShotSolution};
 use super::temporal::{
     root_track, shot_noise, smoothed_click, smoothed_noise, smoothed_track_each, smoothed_tracks,
@@ -191,7 +193,7 @@ fn solve_clicks(
 ) -> Option<Solved> {
     let user_smoothing = options.smoothing.filter(|s| s.is_finite() && *s >= 0.0);
     let scales_and_fit = || {
-        let estimate = estimate_scales(skeleton, clicked);
+        let estimate = estimate_scales(skeleton, clicked, &options.segment_scales);
         let exact = estimate.scales(options.pixels_per_unit, &options.segment_scales);
         let fit = exact
             .as_ref()
@@ -288,7 +290,9 @@ fn solve_held(
             skeleton,
             frames,
             &smoothed_for(skeleton, frames, noise_px, None),
+            &options.segment_scales,
         )
+        .0
         .or(estimate.pixels_per_unit)
     } else {
         None
@@ -348,23 +352,13 @@ fn solve_smoothed(
         let sm = smoothed(skeleton, frames, smoothing, params.xy_gain);
         // What the shot says about its scale, robust to the noise (reported even when the user
         // gave one, which wins).
-        let ppu = track_scale(skeleton, frames, &sm);
-        let Smoothed {
-            tracks, per_bone, ..
-        } = sm;
+        let (ppu, groups) = track_scale(skeleton, frames, &sm, &options.segment_scales);
+        let tracks = sm.tracks;
         estimate.pixels_per_unit = ppu.or(estimate.pixels_per_unit);
         let ppu = options.pixels_per_unit.or(estimate.pixels_per_unit)?;
-        for (si, seg) in skeleton.segments.iter().enumerate() {
-            let b = combine(&per_bone, Some(&seg.bones));
-            estimate.segments[si] = b.map_or(1.0, |b| {
-                let k = b / ppu;
-                // Within the noise of the bound, a segment is drawn to scale.
-                if k > 1.02 {
-                    k
-                } else {
-                    1.0
-                }
-            });
+        for (k, g) in estimate.segments.iter_mut().zip(&groups[1..]) {
+            // Within the noise of the bound, a segment is drawn to scale.
+            *k = segment_factor(g, ppu, 0.02, false);
         }
         let scales = estimate.scales(options.pixels_per_unit, &options.segment_scales)?;
         (tracks, scales)
@@ -391,13 +385,43 @@ fn solve_smoothed(
 }
 
 /// The scale (pixels per unit) the smoothed clicks of [`smoothed`] say, robust to the noise: the
-/// rigid triangles' weighted median, else the bones' bound.
-fn track_scale(skeleton: &Skeleton, frames: &[FrameObs], sm: &Smoothed) -> Option<f64> {
+/// rigid triangles' weighted median ([`global_from_groups`], the segments the user gave a factor,
+/// `user_segments`, measured through it), else the bones' bound; and what each group of bones
+/// ([`super::scale::group_index`]) says of its own.
+fn track_scale(
+    skeleton: &Skeleton,
+    frames: &[FrameObs],
+    sm: &Smoothed,
+    user_segments: &[Option<f64>],
+) -> (Option<f64>, Vec<GroupScale>) {
     let smooth = |f: usize, j: usize| {
         smoothed_click(frames, f, (j > 0).then(|| sm.scale_tracks[j].as_slice()))
     };
-    let bound = combine(&sm.per_bone, None);
-    triple_median_of(skeleton, frames.len(), smooth, bound).or(bound)
+    let global_bones: Vec<usize> = (0..skeleton.len())
+        .filter(|&j| skeleton.joints[j].segment.is_none())
+        .collect();
+    let bounds: Vec<Option<f64>> = std::iter::once(combine(&sm.per_bone, Some(&global_bones)))
+        .chain(
+            skeleton
+                .segments
+                .iter()
+                .map(|seg| combine(&sm.per_bone, Some(&seg.bones))),
+        )
+        .collect();
+    let triples = triple_medians_of(skeleton, frames.len(), smooth, &bounds);
+    let groups: Vec<GroupScale> = triples
+        .into_iter()
+        .zip(&bounds)
+        .enumerate()
+        .map(|(g, (triples, &bound))| GroupScale {
+            triples,
+            bound,
+            bones: group_bones(skeleton, g),
+        })
+        .collect();
+    let (global, floor) = global_from_groups(&groups, user_segments);
+    let bound = floor.or_else(|| combine(&sm.per_bone, None));
+    (global.or(bound), groups)
 }
 
 /// A piece of [`smoothed`].

@@ -10,7 +10,8 @@
 use glam::DVec2;
 
 use super::scale::{
-    candidate_variance, choose_candidate, median, scale_candidates_from_triple, weighted_median,
+    candidate_variance, choose_candidate, median, scale_candidates_from_triple, triple_group,
+    weighted_median,
 };
 use super::smooth::smooth_pair;
 use super::temporal::{strength, variance_ratio, Motion};
@@ -128,42 +129,41 @@ pub(crate) fn bone_bound(
     Some((v, best_noise <= MAX_REL_NOISE * best))
 }
 
-/// The weighted median over frames and rigid triples of the three-point estimates on the clicks
-/// `click(f, j)` (frame f of `nf`, joint j), each chosen against `bound` and weighed by the
-/// inverse of its variance under click noise ([`candidate_variance`]): a small triangle (the
-/// fingers of a hand, a few pixels a side), one nearly straight (a neck beside the collar
-/// bones' common point) or one seen nearly edge-on says little, and one frame's such candidates
-/// would outvote the pelvis and chest in a plain median.
-pub(crate) fn triple_median_of(
+/// Per group of bones ([`super::scale::group_index`]), the weighted median over frames and its rigid triples
+/// ([`triple_group`]) of the three-point estimates on the clicks `click(f, j)` (frame f of `nf`,
+/// joint j), each chosen against the group's bound (`bounds[g]`) and weighed by the inverse of
+/// its variance under click noise ([`candidate_variance`]): a small triangle (the fingers of a
+/// hand, a few pixels a side), one nearly straight (a neck beside the collar bones' common point)
+/// or one seen nearly edge-on says little, and one frame's such candidates would outvote the
+/// pelvis and chest in a plain median.
+pub(crate) fn triple_medians_of(
     skeleton: &Skeleton,
     nf: usize,
     click: impl Fn(usize, usize) -> Option<DVec2>,
-    bound: Option<f64>,
-) -> Option<f64> {
-    let triples: Vec<([usize; 3], [f64; 3])> = skeleton
+    bounds: &[Option<f64>],
+) -> Vec<Option<f64>> {
+    let triples: Vec<([usize; 3], [f64; 3], usize)> = skeleton
         .all_rigid_triples()
         .into_iter()
-        // Only triples inside one segment (or the global scale) measure the global scale.
-        .filter(|t| skeleton.joints[t[2]].segment == skeleton.joints[t[1]].segment)
-        .map(|t| (t, skeleton.triple_lengths(t)))
+        .filter_map(|t| Some((t, skeleton.triple_lengths(t), triple_group(skeleton, t)?)))
         .collect();
-    let mut all = Vec::new();
+    let mut all = vec![Vec::new(); bounds.len()];
     for f in 0..nf {
-        for &(t, sides) in &triples {
+        for &(t, sides, g) in &triples {
             let (Some(a), Some(b), Some(c)) = (click(f, t[0]), click(f, t[1]), click(f, t[2]))
             else {
                 continue;
             };
             let cands = scale_candidates_from_triple([a, b, c], sides);
-            if let Some(ppu) = choose_candidate(&cands, bound, 0.02) {
+            if let Some(ppu) = choose_candidate(&cands, bounds.get(g).copied().flatten(), 0.02) {
                 let var = candidate_variance([a, b, c], sides, ppu);
                 if var > 0.0 && var.is_finite() {
-                    all.push((ppu, 1.0 / var));
+                    all[g].push((ppu, 1.0 / var));
                 }
             }
         }
     }
-    weighted_median(&mut all)
+    all.iter_mut().map(|a| weighted_median(a)).collect()
 }
 
 /// How far the clicks are from a rigid skeleton at these scales: the median over rigid triples
@@ -266,8 +266,8 @@ mod tests {
                     .collect()
             })
             .collect();
-        let est =
-            triple_median_of(&skel, frames.len(), |f, j| Some(frames[f][j]), Some(ppu)).unwrap();
+        let click = |f: usize, j: usize| Some(frames[f][j]);
+        let est = triple_medians_of(&skel, frames.len(), click, &[Some(ppu)])[0].unwrap();
         assert!((est / ppu - 1.0).abs() < 0.003, "{est} against {ppu}");
     }
 }

@@ -209,11 +209,121 @@ pub fn choose_candidate(cands: &[f64], bound: Option<f64>, tol: f64) -> Option<f
     }
 }
 
+/// A group of bones that share one scale: 0 the global scale's (no segment), `i + 1` segment i's.
+pub(crate) fn group_index(segment: Option<usize>) -> usize {
+    segment.map_or(0, |s| s + 1)
+}
+
+/// The group a rigid triple measures: that of its two bones (from its first point), `None` when
+/// they are in different groups.
+pub(crate) fn triple_group(skeleton: &Skeleton, t: [usize; 3]) -> Option<usize> {
+    let seg = skeleton.joints[t[1]].segment;
+    (skeleton.joints[t[2]].segment == seg).then(|| group_index(seg))
+}
+
+/// How many bones of non-zero length group `g` has.
+pub(crate) fn group_bones(skeleton: &Skeleton, g: usize) -> usize {
+    skeleton
+        .bones()
+        .filter(|&j| {
+            skeleton.joints[j].parent.is_some()
+                && group_index(skeleton.joints[j].segment) == g
+                && skeleton.bone_length(j) > 0.0
+        })
+        .count()
+}
+
+/// What one group of bones ([`group_index`]) says of its scale (pixels per unit times its factor).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct GroupScale {
+    /// Its rigid triples' estimate.
+    pub triples: Option<f64>,
+    /// The longest any of its bones is drawn, over its length (a lower bound).
+    pub bound: Option<f64>,
+    /// Its bones.
+    pub bones: usize,
+}
+
+/// The global scale from the groups' triples, and the bound it cannot be below: what the global
+/// scale's own bones and the segments the user gave a factor (`user_segments`, each measured
+/// through it) say, weighed by their bones; else, with every bone in a segment whose factor is
+/// left to the estimate, the weighted median of the segments' (a head drawn larger than the
+/// model's is then that segment's factor, not the whole figure's scale). The bound is `None`
+/// without such bones.
+pub(crate) fn global_from_groups(
+    groups: &[GroupScale],
+    user_segments: &[Option<f64>],
+) -> (Option<f64>, Option<f64>) {
+    let user = |g: usize| -> Option<f64> {
+        if g == 0 {
+            return Some(1.0);
+        }
+        user_segments
+            .get(g - 1)
+            .copied()
+            .flatten()
+            .filter(|k| k.is_finite() && *k > 0.0)
+    };
+    let mut direct = Vec::new();
+    let mut floor: Option<f64> = None;
+    let mut others = Vec::new();
+    for (g, gs) in groups.iter().enumerate() {
+        let w = gs.bones as f64;
+        match user(g) {
+            Some(k) => {
+                if let Some(t) = gs.triples {
+                    direct.push((t / k, w));
+                }
+                if let Some(b) = gs.bound {
+                    floor = Some(floor.map_or(b / k, |f| f.max(b / k)));
+                }
+            }
+            None => {
+                if let Some(t) = gs.triples {
+                    others.push((t, w));
+                }
+            }
+        }
+    }
+    let global = if direct.is_empty() {
+        weighted_median(&mut others)
+    } else {
+        weighted_median(&mut direct)
+    };
+    (global, floor)
+}
+
+/// A segment's factor at the global scale `ppu` from what its group says, within `tol` of 1 taken
+/// as drawn to scale: its bound (a lower bound) raises it above 1; its triples set it below 1
+/// (and, for exact clicks, `either_way`, above it too) only where its bound agrees with them
+/// within 5 % (the segment is seen at that size somewhere). Triples that say otherwise are left
+/// out: a drawing need not keep a triangle rigid (a pelvis retargeted from another skeleton's
+/// hips), and one such triangle is all a segment often has.
+pub(crate) fn segment_factor(g: &GroupScale, ppu: f64, tol: f64, either_way: bool) -> f64 {
+    let b = g.bound.map(|b| b / ppu);
+    let off = |k: f64| (k - 1.0).abs() > tol;
+    match (g.triples.map(|t| t / ppu), b) {
+        (Some(t), Some(b))
+            if (b - t).abs() <= 0.05 * t && off(t.max(b)) && (either_way || t < 1.0) =>
+        {
+            t.max(b)
+        }
+        (_, Some(b)) if b > 1.0 + tol => b,
+        _ => 1.0,
+    }
+}
+
 /// Estimates the global scale and the segment factors from a whole shot: the three-point rule on
-/// every rigid triple of every frame, each root chosen with the shot's bound, then the median;
-/// without triples, the bound itself. A segment's factor is raised above 1 only when its bones
-/// are drawn longer than the global scale allows.
-pub fn estimate_scales(skeleton: &Skeleton, frames: &[FrameObs]) -> ScaleEstimate {
+/// every rigid triple of every frame, each root chosen with its group's bound, then the median
+/// per group ([`global_from_groups`]: the segments the user gave a factor, `user_segments`, are
+/// measured through it); without triples, the bound itself. A segment with triples has the
+/// factor they measure; one without is raised above 1 only when its bones are drawn longer than
+/// the global scale allows.
+pub fn estimate_scales(
+    skeleton: &Skeleton,
+    frames: &[FrameObs],
+    user_segments: &[Option<f64>],
+) -> ScaleEstimate {
     // Each bone's drawn length over its length ([`bone_ratio`] at segment factors of 1), once
     // per frame: the frame's bound, and the longest of each segment's bones.
     let bones: Vec<(usize, usize, f64)> = skeleton
@@ -225,7 +335,8 @@ pub fn estimate_scales(skeleton: &Skeleton, frames: &[FrameObs]) -> ScaleEstimat
         })
         .collect();
     let mut ratio: Vec<Option<f64>> = vec![None; skeleton.len()];
-    let mut segment_worst: Vec<Option<f64>> = vec![None; skeleton.segments.len()];
+    // Per group ([`group_index`]): the longest any of its bones is drawn.
+    let mut group_worst: Vec<Option<f64>> = vec![None; skeleton.segments.len() + 1];
     let frame_bounds: Vec<Option<f64>> = frames
         .iter()
         .map(|f| {
@@ -241,8 +352,9 @@ pub fn estimate_scales(skeleton: &Skeleton, frames: &[FrameObs]) -> ScaleEstimat
                     best = Some(best.map_or(v, |x: f64| x.max(v)));
                 }
             }
-            for (seg, worst) in skeleton.segments.iter().zip(&mut segment_worst) {
-                for v in seg.bones.iter().filter_map(|&j| ratio[j]) {
+            for &(j, _, _) in &bones {
+                if let Some(v) = ratio[j] {
+                    let worst = &mut group_worst[group_index(skeleton.joints[j].segment)];
                     *worst = Some(worst.map_or(v, |w: f64| w.max(v)));
                 }
             }
@@ -255,45 +367,61 @@ pub fn estimate_scales(skeleton: &Skeleton, frames: &[FrameObs]) -> ScaleEstimat
         .iter()
         .map(|&t| skeleton.triple_lengths(t))
         .collect();
+    let ng = group_worst.len();
     let mut frame_triples = Vec::with_capacity(frames.len());
-    let mut all = Vec::new();
+    // Per group, each frame's median.
+    let mut all: Vec<Vec<f64>> = vec![Vec::new(); ng];
+    let mut mine: Vec<Vec<f64>> = vec![Vec::new(); ng];
     for f in frames {
-        let mut mine = Vec::new();
+        let mut frame = Vec::new();
+        for m in &mut mine {
+            m.clear();
+        }
         for (t, r) in triples.iter().zip(&lengths) {
-            // Only triples inside one segment (or the global scale) measure the global scale.
-            let seg = skeleton.joints[t[1]].segment;
-            if skeleton.joints[t[2]].segment != seg {
+            let Some(g) = triple_group(skeleton, *t) else {
                 continue;
-            }
+            };
             let pts = [f.points[t[0]], f.points[t[1]], f.points[t[2]]];
             let (Some(a), Some(b), Some(c)) = (pts[0], pts[1], pts[2]) else {
                 continue;
             };
             let cands = scale_candidates_from_triple([a, b, c], *r);
             if let Some(c) = choose_candidate(&cands, bound, 0.02) {
-                mine.push(c);
+                frame.push(c);
+            }
+            if let Some(c) = choose_candidate(&cands, group_worst[g], 0.02) {
+                mine[g].push(c);
             }
         }
-        let m = median(&mut mine);
-        if let Some(m) = m {
-            all.push(m);
+        for (m, a) in mine.iter_mut().zip(&mut all) {
+            if let Some(m) = median(m) {
+                a.push(m);
+            }
         }
-        frame_triples.push(m);
+        frame_triples.push(median(&mut frame));
     }
-    let from_triples = median(&mut all);
-    let pixels_per_unit = match (from_triples, bound) {
+    let groups: Vec<GroupScale> = all
+        .iter_mut()
+        .enumerate()
+        .map(|(g, a)| GroupScale {
+            triples: median(a),
+            bound: group_worst[g],
+            bones: group_bones(skeleton, g),
+        })
+        .collect();
+    let (from_triples, floor) = global_from_groups(&groups, user_segments);
+    let pixels_per_unit = match (from_triples, floor) {
         // The bound is a hard floor for exact clicks; a triple estimate below it is noise.
         (Some(t), Some(b)) => Some(t.max(b)),
-        (t, b) => t.or(b),
+        (t, b) => t.or(b).or(bound),
     }
     // Bones all drawn with zero length say nothing about the scale.
     .filter(|p| p.is_finite() && *p > 0.0);
     let mut segments = vec![1.0; skeleton.segments.len()];
     if let Some(ppu) = pixels_per_unit {
-        for (si, worst) in segment_worst.iter().enumerate() {
-            if let Some(w) = worst {
-                segments[si] = (w / ppu).max(1.0);
-            }
+        for (k, g) in segments.iter_mut().zip(&groups[1..]) {
+            // Drawn to scale within the rounding of the clicks.
+            *k = segment_factor(g, ppu, 1e-6, true);
         }
     }
     ScaleEstimate {
