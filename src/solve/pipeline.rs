@@ -8,7 +8,7 @@ use glam::DVec2;
 
 use super::holds::{expand, held_runs, merge, merge_times};
 use super::par::run_graph;
-use super::robust::{bone_bound, combine, misfit, triple_medians_of};
+use super::robust::{bone_bound, combine, misfit, triple_candidates_of};
 use super::root::RootPlan;
 use super::scale::{
     estimate_scales, global_from_groups, group_bones, segment_factor, GroupScale, ScaleEstimate,
@@ -408,16 +408,11 @@ fn track_scale(
                 .map(|seg| combine(&sm.per_bone, Some(&seg.bones))),
         )
         .collect();
-    let triples = triple_medians_of(skeleton, frames.len(), smooth, &bounds);
-    let groups: Vec<GroupScale> = triples
+    let groups: Vec<GroupScale> = triple_candidates_of(skeleton, frames.len(), smooth, &bounds)
         .into_iter()
         .zip(&bounds)
         .enumerate()
-        .map(|(g, (triples, &bound))| GroupScale {
-            triples,
-            bound,
-            bones: group_bones(skeleton, g),
-        })
+        .map(|(g, (cands, &bound))| GroupScale::new(cands, bound, group_bones(skeleton, g)))
         .collect();
     let (global, floor) = global_from_groups(&groups, user_segments);
     let bound = floor.or_else(|| combine(&sm.per_bone, None));

@@ -11,7 +11,6 @@ use glam::DVec2;
 
 use super::scale::{
     candidate_variance, choose_candidate, median, scale_candidates_from_triple, triple_group,
-    weighted_median,
 };
 use super::smooth::smooth_pair;
 use super::temporal::{strength, variance_ratio, Motion};
@@ -129,19 +128,19 @@ pub(crate) fn bone_bound(
     Some((v, best_noise <= MAX_REL_NOISE * best))
 }
 
-/// Per group of bones ([`super::scale::group_index`]), the weighted median over frames and its rigid triples
-/// ([`triple_group`]) of the three-point estimates on the clicks `click(f, j)` (frame f of `nf`,
+/// Per group of bones ([`super::scale::group_index`]), over frames and its rigid triples
+/// ([`triple_group`]), the three-point estimates on the clicks `click(f, j)` (frame f of `nf`,
 /// joint j), each chosen against the group's bound (`bounds[g]`) and weighed by the inverse of
 /// its variance under click noise ([`candidate_variance`]): a small triangle (the fingers of a
 /// hand, a few pixels a side), one nearly straight (a neck beside the collar bones' common point)
 /// or one seen nearly edge-on says little, and one frame's such candidates would outvote the
-/// pelvis and chest in a plain median.
-pub(crate) fn triple_medians_of(
+/// pelvis and chest in a plain median ([`super::scale::weighted_median`] of them is the estimate).
+pub(crate) fn triple_candidates_of(
     skeleton: &Skeleton,
     nf: usize,
     click: impl Fn(usize, usize) -> Option<DVec2>,
     bounds: &[Option<f64>],
-) -> Vec<Option<f64>> {
+) -> Vec<Vec<(f64, f64)>> {
     let triples: Vec<([usize; 3], [f64; 3], usize)> = skeleton
         .all_rigid_triples()
         .into_iter()
@@ -163,7 +162,7 @@ pub(crate) fn triple_medians_of(
             }
         }
     }
-    all.iter_mut().map(|a| weighted_median(a)).collect()
+    all
 }
 
 /// How far the clicks are from a rigid skeleton at these scales: the median over rigid triples
@@ -227,6 +226,7 @@ pub fn misfit(skeleton: &Skeleton, frames: &[FrameObs], scales: &Scales) -> (Opt
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::solve::scale::weighted_median;
     use crate::synth::Rng;
     use glam::{DQuat, DVec3};
 
@@ -267,7 +267,8 @@ mod tests {
             })
             .collect();
         let click = |f: usize, j: usize| Some(frames[f][j]);
-        let est = triple_medians_of(&skel, frames.len(), click, &[Some(ppu)])[0].unwrap();
+        let mut cands = triple_candidates_of(&skel, frames.len(), click, &[Some(ppu)]).remove(0);
+        let est = weighted_median(&mut cands).unwrap();
         assert!((est / ppu - 1.0).abs() < 0.003, "{est} against {ppu}");
     }
 }

@@ -234,9 +234,11 @@ pub(crate) fn group_bones(skeleton: &Skeleton, g: usize) -> usize {
 }
 
 /// What one group of bones ([`group_index`]) says of its scale (pixels per unit times its factor).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub(crate) struct GroupScale {
-    /// Its rigid triples' estimate.
+    /// Its rigid triples' candidates, each with its weight.
+    pub cands: Vec<(f64, f64)>,
+    /// Their weighted median.
     pub triples: Option<f64>,
     /// The longest any of its bones is drawn, over its length (a lower bound).
     pub bound: Option<f64>,
@@ -244,12 +246,25 @@ pub(crate) struct GroupScale {
     pub bones: usize,
 }
 
-/// The global scale from the groups' triples, and the bound it cannot be below: what the global
-/// scale's own bones and the segments the user gave a factor (`user_segments`, each measured
-/// through it) say, weighed by their bones; else, with every bone in a segment whose factor is
-/// left to the estimate, the weighted median of the segments' (a head drawn larger than the
-/// model's is then that segment's factor, not the whole figure's scale). The bound is `None`
-/// without such bones.
+impl GroupScale {
+    /// A group with these candidates, bound and bones.
+    pub(crate) fn new(mut cands: Vec<(f64, f64)>, bound: Option<f64>, bones: usize) -> GroupScale {
+        let triples = weighted_median(&mut cands);
+        GroupScale {
+            cands,
+            triples,
+            bound,
+            bones,
+        }
+    }
+}
+
+/// The global scale from the groups' triples, and the bound it cannot be below: the weighted
+/// median of the candidates of the global scale's own triples and of the segments the user gave
+/// a factor (`user_segments`, each measured through it); else, with every bone in a segment whose
+/// factor is left to the estimate, of the segments' whose estimate is within 3 % of the median of
+/// the segments' (weighed by their bones): a head drawn larger than the model's is then that
+/// segment's factor, not the whole figure's scale. The bound is `None` without such bones.
 pub(crate) fn global_from_groups(
     groups: &[GroupScale],
     user_segments: &[Option<f64>],
@@ -266,31 +281,31 @@ pub(crate) fn global_from_groups(
     };
     let mut direct = Vec::new();
     let mut floor: Option<f64> = None;
-    let mut others = Vec::new();
     for (g, gs) in groups.iter().enumerate() {
-        let w = gs.bones as f64;
-        match user(g) {
-            Some(k) => {
-                if let Some(t) = gs.triples {
-                    direct.push((t / k, w));
-                }
-                if let Some(b) = gs.bound {
-                    floor = Some(floor.map_or(b / k, |f| f.max(b / k)));
-                }
-            }
-            None => {
-                if let Some(t) = gs.triples {
-                    others.push((t, w));
-                }
-            }
+        let Some(k) = user(g) else {
+            continue;
+        };
+        direct.extend(gs.cands.iter().map(|&(c, w)| (c / k, w)));
+        if let Some(b) = gs.bound {
+            floor = Some(floor.map_or(b / k, |f| f.max(b / k)));
         }
     }
-    let global = if direct.is_empty() {
-        weighted_median(&mut others)
-    } else {
-        weighted_median(&mut direct)
+    if !direct.is_empty() {
+        return (weighted_median(&mut direct), floor);
+    }
+    let mut each: Vec<(f64, f64)> = groups
+        .iter()
+        .filter_map(|g| Some((g.triples?, g.bones as f64)))
+        .collect();
+    let Some(typical) = weighted_median(&mut each) else {
+        return (None, floor);
     };
-    (global, floor)
+    let mut pool: Vec<(f64, f64)> = groups
+        .iter()
+        .filter(|g| g.triples.is_some_and(|t| (t / typical - 1.0).abs() <= 0.03))
+        .flat_map(|g| g.cands.iter().copied())
+        .collect();
+    (weighted_median(&mut pool).or(Some(typical)), floor)
 }
 
 /// A segment's factor at the global scale `ppu` from what its group says, within `tol` of 1 taken
@@ -403,10 +418,9 @@ pub fn estimate_scales(
     let groups: Vec<GroupScale> = all
         .iter_mut()
         .enumerate()
-        .map(|(g, a)| GroupScale {
-            triples: median(a),
-            bound: group_worst[g],
-            bones: group_bones(skeleton, g),
+        .map(|(g, a)| {
+            let each = a.iter().map(|&m| (m, 1.0)).collect();
+            GroupScale::new(each, group_worst[g], group_bones(skeleton, g))
         })
         .collect();
     let (from_triples, floor) = global_from_groups(&groups, user_segments);
