@@ -331,9 +331,9 @@ pub(crate) fn segment_factor(g: &GroupScale, ppu: f64, tol: f64, either_way: boo
 /// Estimates the global scale and the segment factors from a whole shot: the three-point rule on
 /// every rigid triple of every frame, each root chosen with its group's bound, then the median
 /// per group ([`global_from_groups`]: the segments the user gave a factor, `user_segments`, are
-/// measured through it); without triples, the bound itself. A segment with triples has the
-/// factor they measure; one without is raised above 1 only when its bones are drawn longer than
-/// the global scale allows.
+/// measured through it); without triples, the bound itself. A segment's factor is raised above
+/// 1 when its bones are drawn longer than the global scale allows, and follows its triples where
+/// its bound agrees with them ([`segment_factor`]).
 pub fn estimate_scales(
     skeleton: &Skeleton,
     frames: &[FrameObs],
@@ -416,7 +416,7 @@ pub fn estimate_scales(
         frame_triples.push(median(&mut frame));
     }
     let groups: Vec<GroupScale> = all
-        .iter_mut()
+        .iter()
         .enumerate()
         .map(|(g, a)| {
             let each = a.iter().map(|&m| (m, 1.0)).collect();
