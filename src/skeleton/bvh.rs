@@ -242,6 +242,7 @@ fn from_bvh(
             .map(|f| f.as_slice().iter().map(|&v| v as f64).collect())
             .collect()
     };
+    fixed_joint_triples(&mut skeleton, &channels, &frames);
     let frame_time = bvh.frame_time().as_secs_f64();
     Ok(BvhData {
         skeleton,
@@ -254,6 +255,62 @@ fn from_bvh(
         frames,
         motion_error,
     })
+}
+
+/// Rigid triples through the zero-length joints the file's own motion never turns (CMU's hip
+/// joints, which have no degree of freedom in the capture's rig: the hips are then rigid with the
+/// root, and the pelvis triangle measures the scale of a skeleton that has no other). Only from a
+/// motion of two frames or more in which some joint does turn; a zero-length joint that turns
+/// (a lower back, a neck) carries nothing rigidly.
+fn fixed_joint_triples(
+    skeleton: &mut Skeleton,
+    channels: &[Vec<(Channel, usize)>],
+    frames: &[Vec<f64>],
+) {
+    let rotations = |j: usize| {
+        channels[j]
+            .iter()
+            .filter(|(c, _)| matches!(c, Channel::RotX | Channel::RotY | Channel::RotZ))
+            .map(|&(_, i)| i)
+    };
+    let still = |i: usize| frames.iter().all(|row| row.get(i) == frames[0].get(i));
+    let moves = (0..skeleton.len()).any(|j| rotations(j).any(|i| !still(i)));
+    if frames.len() < 2 || !moves {
+        return;
+    }
+    let fixed = |j: usize| {
+        skeleton.joints[j].parent.is_some()
+            && skeleton.bone_length(j) == 0.0
+            && rotations(j).all(still)
+            && channels[j]
+                .iter()
+                .filter(|(c, _)| matches!(c, Channel::PosX | Channel::PosY | Channel::PosZ))
+                .all(|&(_, i)| still(i))
+    };
+    let rest = skeleton.rest_positions();
+    let mut extra = Vec::new();
+    for j in 0..skeleton.len() {
+        // The points rigid with j's frame: its children, and through a fixed child its children.
+        let mut kids: Vec<(usize, bool)> = Vec::new();
+        for c in skeleton.children(j) {
+            if fixed(c) {
+                kids.extend(skeleton.children(c).map(|g| (g, true)));
+            } else {
+                kids.push((c, false));
+            }
+        }
+        for a in 0..kids.len() {
+            for b in a + 1..kids.len() {
+                let ((ka, ta), (kb, tb)) = (kids[a], kids[b]);
+                let (da, db) = (rest[ka] - rest[j], rest[kb] - rest[j]);
+                let size = da.length().max(db.length());
+                if (ta || tb) && size > 0.0 && da.cross(db).length() > 1e-6 * size * size {
+                    extra.push([j, ka, kb]);
+                }
+            }
+        }
+    }
+    skeleton.rigid_triples.extend(extra);
 }
 
 impl BvhData {
@@ -369,6 +426,52 @@ Frame Time: 0.04
         assert!((p[1] - DVec3::new(0.0, 1.0, 0.0)).length() < 1e-9);
         let p = d.world_positions(1);
         assert!((p[0] - DVec3::new(1.0, 2.0, 3.0)).length() < 1e-9);
+    }
+
+    /// A CMU-style pelvis: the hips hang from zero-length joints below the root, with a spine
+    /// from a third one; `motion` the frames' rows (root 6 channels, then 3 per joint).
+    fn pelvis(motion: &[&str]) -> Skeleton {
+        let joint = |name: &str, offset: &str, inner: &str| {
+            format!("JOINT {name}\n{{\nOFFSET {offset}\nCHANNELS 3 Zrotation Xrotation Yrotation\n{inner}}}\n")
+        };
+        let end = "End Site\n{\nOFFSET 0 -1 0\n}\n";
+        let leg = |side: &str, x: &str| {
+            joint(
+                &format!("{side}HipJoint"),
+                "0 0 0",
+                &joint(&format!("{side}Hip"), &format!("{x} -0.5 0.2"), end),
+            )
+        };
+        let src = format!(
+            "HIERARCHY\nROOT Hips\n{{\nOFFSET 0 0 0\nCHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n{}{}{}}}\nMOTION\nFrames: {}\nFrame Time: 0.04\n{}\n",
+            leg("L", "1"),
+            leg("R", "-1"),
+            joint("lowerback", "0 0 0", &joint("Chest", "0 2 0", end)),
+            motion.len(),
+            motion.join("\n"),
+        );
+        parse(&src, "pelvis").unwrap().skeleton
+    }
+
+    #[test]
+    fn hips_on_joints_the_motion_never_turns_are_a_rigid_triangle() {
+        let names = |s: &Skeleton| -> Vec<Vec<String>> {
+            s.all_rigid_triples()
+                .iter()
+                .map(|t| t.iter().map(|&j| s.name(j).to_string()).collect())
+                .collect()
+        };
+        // The lower back turns, the hip joints never do: the hips are rigid with the root, the
+        // chest is not.
+        let rest = "0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0";
+        let bent = "0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 30 0 0 0";
+        assert_eq!(names(&pelvis(&[rest, bent])), [["Hips", "LHip", "RHip"]]);
+        // A hip joint that turns carries its hip loosely.
+        let hip_turns = "0 0 0 0 0 0 10 0 0 0 0 0 0 0 0 0 0 0 0 0 30 0 0 0";
+        assert!(names(&pelvis(&[rest, hip_turns])).is_empty());
+        // A motion in which nothing turns says nothing of the rig.
+        assert!(names(&pelvis(&[rest, rest])).is_empty());
+        assert!(names(&pelvis(&[rest])).is_empty());
     }
 
     #[test]
