@@ -112,7 +112,8 @@ proptest! {
         let h = 1e-5 * ppu;
         let at = |uv: [DVec2; 3]| {
             scale_candidates_from_triple(uv, r)
-                .into_iter()
+                .iter()
+                .copied()
                 .min_by(|a, b| (a - ppu).abs().total_cmp(&(b - ppu).abs()))
                 .unwrap()
         };
@@ -139,7 +140,7 @@ proptest! {
     ) {
         let uv = [DVec2::from(a), DVec2::from(b), DVec2::from(c)];
         let cands = scale_candidates_from_triple(uv, r);
-        for &p in &cands {
+        for &p in cands.iter() {
             let v = candidate_variance(uv, r, p);
             prop_assert!(v >= 0.0, "{v}");
         }

@@ -14,13 +14,13 @@ use crate::skeleton::Skeleton;
 /// triple (a, b, c), `r` the rest distances (a-b, b-c, c-a). With exact clicks the true scale is one
 /// of the (usually two) candidates; with noisy clicks whose quadratic has no real root the vertex
 /// (the least-violating value) is returned. Candidates are sorted, smallest ppu first.
-pub fn scale_candidates_from_triple(uv: [DVec2; 3], r: [f64; 3]) -> Vec<f64> {
+pub fn scale_candidates_from_triple(uv: [DVec2; 3], r: [f64; 3]) -> Candidates {
     let a2 = (uv[0] - uv[1]).length_squared();
     let b2 = (uv[1] - uv[2]).length_squared();
     let c2 = (uv[2] - uv[0]).length_squared();
     let (r1, r2, r3) = (r[0] * r[0], r[1] * r[1], r[2] * r[2]);
     if !(a2.is_finite() && b2.is_finite() && c2.is_finite()) || r1 <= 0.0 || r2 <= 0.0 {
-        return Vec::new();
+        return Candidates::default();
     }
     let k = r3 - r1 - r2;
     let m = a2 + b2 - c2;
@@ -31,32 +31,54 @@ pub fn scale_candidates_from_triple(uv: [DVec2; 3], r: [f64; 3]) -> Vec<f64> {
     let scale = (a2 * b2).sqrt().max(1e-300);
     // A triangle seen edge-on (qa ~ 0 relative to its size) gives no answer.
     if qa.abs() <= 1e-9 * scale * scale {
-        return Vec::new();
+        return Candidates::default();
     }
     let disc = qb * qb - 4.0 * qa * qc;
-    let mut ts = Vec::new();
-    if disc >= 0.0 {
+    let ts = if disc >= 0.0 {
         let sq = disc.sqrt();
         // Numerically stable roots.
         let q = -0.5 * (qb + qb.signum() * sq);
         if q != 0.0 {
-            ts.push(q / qa);
-            ts.push(qc / q);
+            [Some(q / qa), Some(qc / q)]
         } else {
-            ts.push(-qb / (2.0 * qa));
+            [Some(-qb / (2.0 * qa)), None]
         }
     } else {
-        ts.push(-qb / (2.0 * qa));
+        [Some(-qb / (2.0 * qa)), None]
+    };
+    let mut out = Candidates::default();
+    for t in ts.into_iter().flatten() {
+        let p = 1.0 / t.sqrt();
+        if t.is_finite() && t > 0.0 && p.is_finite() {
+            out.vals[out.len] = p;
+            out.len += 1;
+        }
     }
-    let mut out: Vec<f64> = ts
-        .into_iter()
-        .filter(|t| t.is_finite() && *t > 0.0)
-        .map(|t| 1.0 / t.sqrt())
-        .filter(|p| p.is_finite())
-        .collect();
-    out.sort_by(f64::total_cmp);
-    out.dedup_by(|a, b| (*a - *b).abs() <= 1e-12 * b.abs());
+    if out.len == 2 {
+        let [a, b] = out.vals;
+        if b.total_cmp(&a).is_lt() {
+            out.vals = [b, a];
+        }
+        let [a, b] = out.vals;
+        if (a - b).abs() <= 1e-12 * b.abs() {
+            out.len = 1;
+        }
+    }
     out
+}
+
+/// The ppu candidates of [`scale_candidates_from_triple`]: at most two, smallest first (a slice).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Candidates {
+    vals: [f64; 2],
+    len: usize,
+}
+
+impl std::ops::Deref for Candidates {
+    type Target = [f64];
+    fn deref(&self) -> &[f64] {
+        &self.vals[..self.len]
+    }
 }
 
 /// How much a candidate `ppu` of [`scale_candidates_from_triple`] on the clicks `uv` moves with
@@ -387,24 +409,34 @@ pub fn estimate_scales(
     // Per group, each frame's median.
     let mut all: Vec<Vec<f64>> = vec![Vec::new(); ng];
     let mut mine: Vec<Vec<f64>> = vec![Vec::new(); ng];
+    let mut frame = Vec::new();
+    let grouped: Vec<([usize; 3], [f64; 3], usize)> = triples
+        .iter()
+        .zip(&lengths)
+        .filter_map(|(&t, &r)| Some((t, r, triple_group(skeleton, t)?)))
+        .collect();
     for f in frames {
-        let mut frame = Vec::new();
+        frame.clear();
         for m in &mut mine {
             m.clear();
         }
-        for (t, r) in triples.iter().zip(&lengths) {
-            let Some(g) = triple_group(skeleton, *t) else {
-                continue;
-            };
+        for &(t, r, g) in &grouped {
             let pts = [f.points[t[0]], f.points[t[1]], f.points[t[2]]];
             let (Some(a), Some(b), Some(c)) = (pts[0], pts[1], pts[2]) else {
                 continue;
             };
-            let cands = scale_candidates_from_triple([a, b, c], *r);
-            if let Some(c) = choose_candidate(&cands, bound, 0.02) {
+            let cands = scale_candidates_from_triple([a, b, c], r);
+            let shot = choose_candidate(&cands, bound, 0.02);
+            if let Some(c) = shot {
                 frame.push(c);
             }
-            if let Some(c) = choose_candidate(&cands, group_worst[g], 0.02) {
+            // (Without segments the group's bound is the shot's.)
+            let own = if group_worst[g] == bound {
+                shot
+            } else {
+                choose_candidate(&cands, group_worst[g], 0.02)
+            };
+            if let Some(c) = own {
                 mine[g].push(c);
             }
         }
