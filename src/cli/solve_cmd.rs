@@ -125,10 +125,10 @@ pub fn report(solved: &Solved, shot: &Shot, verbose: bool) {
                 .iter()
                 .map(|c| {
                     format!(
-                        "{} +{:.1}px ({:.1}%)",
+                        "{} +{:.1}px ({})",
                         skeleton.name(c.joint),
                         c.excess_px,
-                        100.0 * c.excess_frac
+                        c.excess_text(1)
                     )
                 })
                 .collect::<Vec<_>>()

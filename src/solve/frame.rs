@@ -16,6 +16,18 @@ pub struct Clamp {
     pub excess_frac: f64,
 }
 
+impl Clamp {
+    /// The excess as a percentage with `decimals` decimals ("12.5%"), or, for a bone of zero
+    /// length (two joints at one point clicked apart), "zero-length bone".
+    pub fn excess_text(&self, decimals: usize) -> String {
+        if self.excess_frac.is_finite() && self.excess_frac < 1e9 {
+            format!("{:.*}%", decimals, 100.0 * self.excess_frac)
+        } else {
+            "zero-length bone".to_string()
+        }
+    }
+}
+
 /// The solved 3D joints of one frame (camera frame, skeleton units), `None` for joints that could
 /// not be reconstructed, and the bones that were clamped.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -194,5 +206,20 @@ mod tests {
         assert!(p.joints[0].is_some());
         assert_eq!(p.joints[1], None);
         assert_eq!(p.joints[2], None);
+    }
+
+    #[test]
+    fn a_clamp_says_its_excess_as_a_percentage_or_that_the_bone_has_no_length() {
+        let c = |f: f64| Clamp {
+            joint: 1,
+            excess_px: 1.5,
+            excess_frac: f,
+        };
+        assert_eq!(c(0.125).excess_text(1), "12.5%");
+        assert_eq!(c(0.125).excess_text(0), "12%");
+        // A zero-length bone clicked 1.5 px apart ([`clamp_report`] gives it 1e9).
+        let zero = clamp_report(1, 0.0, 0.15, 10.0).unwrap();
+        assert_eq!(zero.excess_text(1), "zero-length bone");
+        assert_eq!(c(f64::INFINITY).excess_text(1), "zero-length bone");
     }
 }

@@ -854,10 +854,10 @@ impl App {
         {
             for c in &p.clamped {
                 parts.push(format!(
-                    "{} drawn {:.0}px ({:.0}%) too long",
+                    "{} drawn {:.0}px ({}) too long",
                     s.skeleton.name(c.joint),
                     c.excess_px,
-                    c.excess_frac * 100.0
+                    c.excess_text(0)
                 ));
             }
         }

@@ -625,10 +625,10 @@ fn scale_lines(app: &App) -> Vec<Line<'static>> {
         for c in &clamps {
             out.push(Line::from(Span::styled(
                 format!(
-                    "  {:<14} +{:.1}px ({:.0}%)",
+                    "  {:<14} +{:.1}px ({})",
                     sk.name(c.joint),
                     c.excess_px,
-                    c.excess_frac * 100.0
+                    c.excess_text(0)
                 ),
                 Style::default().fg(BONE_BAD),
             )));
