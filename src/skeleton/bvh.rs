@@ -257,11 +257,12 @@ fn from_bvh(
     })
 }
 
-/// Rigid triples through the zero-length joints the file's own motion never turns (CMU's hip
-/// joints, which have no degree of freedom in the capture's rig: the hips are then rigid with the
-/// root, and the pelvis triangle measures the scale of a skeleton that has no other). Only from a
-/// motion of two frames or more in which some joint does turn; a zero-length joint that turns
-/// (a lower back, a neck) carries nothing rigidly.
+/// The skeleton's rigid triples, with those through the zero-length joints the file's own motion
+/// never turns ([`Skeleton::rigid_triples_through`]; CMU's hip joints, which have no degree of
+/// freedom in the capture's rig: the hips are then rigid with the root, and the pelvis triangle
+/// measures the scale of a skeleton that has no other). Only from a motion of two frames or more
+/// in which some joint does turn; a zero-length joint that turns (a lower back, a neck) carries
+/// nothing rigidly.
 fn fixed_joint_triples(
     skeleton: &mut Skeleton,
     channels: &[Vec<(Channel, usize)>],
@@ -287,30 +288,7 @@ fn fixed_joint_triples(
                 .filter(|(c, _)| matches!(c, Channel::PosX | Channel::PosY | Channel::PosZ))
                 .all(|&(_, i)| still(i))
     };
-    let rest = skeleton.rest_positions();
-    let mut extra = Vec::new();
-    for j in 0..skeleton.len() {
-        // The points rigid with j's frame: its children, and through a fixed child its children.
-        let mut kids: Vec<(usize, bool)> = Vec::new();
-        for c in skeleton.children(j) {
-            if fixed(c) {
-                kids.extend(skeleton.children(c).map(|g| (g, true)));
-            } else {
-                kids.push((c, false));
-            }
-        }
-        for a in 0..kids.len() {
-            for b in a + 1..kids.len() {
-                let ((ka, ta), (kb, tb)) = (kids[a], kids[b]);
-                let (da, db) = (rest[ka] - rest[j], rest[kb] - rest[j]);
-                let size = da.length().max(db.length());
-                if (ta || tb) && size > 0.0 && da.cross(db).length() > 1e-6 * size * size {
-                    extra.push([j, ka, kb]);
-                }
-            }
-        }
-    }
-    skeleton.rigid_triples.extend(extra);
+    skeleton.rigid_triples = skeleton.rigid_triples_through(fixed);
 }
 
 impl BvhData {

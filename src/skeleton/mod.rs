@@ -269,10 +269,27 @@ impl Skeleton {
     /// rest offsets fixed in its frame, so it is rigid with any two of them. Triples whose rest
     /// triangle is degenerate (collinear points, zero-length bones) give no scale and are left out.
     pub fn derived_rigid_triples(&self) -> Vec<[usize; 3]> {
+        self.rigid_triples_through(|_| false)
+    }
+
+    /// [`Skeleton::derived_rigid_triples`] with the joints for which `fixed` holds (zero-length
+    /// joints that never turn) taken as part of their parent: a joint is rigid with its children
+    /// and, through a fixed child, with that child's children.
+    pub fn rigid_triples_through(&self, fixed: impl Fn(usize) -> bool) -> Vec<[usize; 3]> {
         let rest = self.rest_positions();
         let mut out = Vec::new();
         for j in 0..self.joints.len() {
-            let kids: Vec<usize> = self.children(j).collect();
+            let kids: Vec<usize> = self
+                .children(j)
+                .flat_map(|c| {
+                    let through: Vec<usize> = if fixed(c) {
+                        self.children(c).collect()
+                    } else {
+                        vec![c]
+                    };
+                    through
+                })
+                .collect();
             for a in 0..kids.len() {
                 for b in a + 1..kids.len() {
                     let t = [j, kids[a], kids[b]];
