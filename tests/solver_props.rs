@@ -43,6 +43,22 @@ fn offsets() -> impl Strategy<Value = Vec<[f64; 3]>> {
     prop::collection::vec(prop::array::uniform3(-1.0f64..1.0), 1..30)
 }
 
+/// The triangle `tri` turned by `rot` and drawn at `ppu` (orthographic): its clicks and rest
+/// sides, `None` when it is nearly edge-on or tiny (the three-point rule needs area).
+fn seen_triangle(tri: [[f64; 3]; 3], rot: [f64; 3], ppu: f64) -> Option<([DVec2; 3], [f64; 3])> {
+    let q = DQuat::from_euler(glam::EulerRot::ZXY, rot[0], rot[1], rot[2]);
+    let p = tri.map(|t| q * DVec3::from(t));
+    let r = [
+        p[0].distance(p[1]),
+        p[1].distance(p[2]),
+        p[2].distance(p[0]),
+    ];
+    let uv = p.map(|x| DVec2::new(x.x * ppu, -x.y * ppu));
+    let area2d = (uv[1] - uv[0]).perp_dot(uv[2] - uv[0]).abs() / (ppu * ppu);
+    let area3d = (p[1] - p[0]).cross(p[2] - p[0]).length();
+    (r.iter().all(|&x| x > 0.05) && area2d > 0.05 * area3d && area3d > 1e-2).then_some((uv, r))
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
@@ -79,14 +95,9 @@ proptest! {
         rot in prop::array::uniform3(-3.2f64..3.2),
         ppu in 5.0f64..2000.0,
     ) {
-        let q = DQuat::from_euler(glam::EulerRot::ZXY, rot[0], rot[1], rot[2]);
-        let p = tri.map(|t| q * DVec3::from(t));
-        let r = [p[0].distance(p[1]), p[1].distance(p[2]), p[2].distance(p[0])];
-        let uv = p.map(|x| DVec2::new(x.x * ppu, -x.y * ppu));
-        // A triangle nearly edge-on (or tiny) gives no reliable answer: the rule needs area.
-        let area2d = (uv[1] - uv[0]).perp_dot(uv[2] - uv[0]).abs() / (ppu * ppu);
-        let area3d = (p[1] - p[0]).cross(p[2] - p[0]).length();
-        prop_assume!(r.iter().all(|&x| x > 0.05) && area2d > 0.05 * area3d && area3d > 1e-2);
+        let seen = seen_triangle(tri, rot, ppu);
+        prop_assume!(seen.is_some());
+        let (uv, r) = seen.unwrap();
         let c = scale_candidates_from_triple(uv, r);
         prop_assert!(c.iter().any(|&x| (x - ppu).abs() <= 1e-5 * ppu), "{c:?} lacks {ppu}");
     }
@@ -97,13 +108,9 @@ proptest! {
         rot in prop::array::uniform3(-3.2f64..3.2),
         ppu in 5.0f64..2000.0,
     ) {
-        let q = DQuat::from_euler(glam::EulerRot::ZXY, rot[0], rot[1], rot[2]);
-        let p = tri.map(|t| q * DVec3::from(t));
-        let r = [p[0].distance(p[1]), p[1].distance(p[2]), p[2].distance(p[0])];
-        let uv = p.map(|x| DVec2::new(x.x * ppu, -x.y * ppu));
-        let area2d = (uv[1] - uv[0]).perp_dot(uv[2] - uv[0]).abs() / (ppu * ppu);
-        let area3d = (p[1] - p[0]).cross(p[2] - p[0]).length();
-        prop_assume!(r.iter().all(|&x| x > 0.05) && area2d > 0.05 * area3d && area3d > 1e-2);
+        let seen = seen_triangle(tri, rot, ppu);
+        prop_assume!(seen.is_some());
+        let (uv, r) = seen.unwrap();
         let c = scale_candidates_from_triple(uv, r);
         // Away from a double root, where the candidate's slope is steep.
         prop_assume!(c.len() == 2 && c[1] > 1.05 * c[0]);
