@@ -101,6 +101,42 @@ pub(crate) fn map_chunks<T: Send + Sync>(
         .collect()
 }
 
+/// The items of `0..n` made by `f` in chunks (a range of them at a time, its items in order),
+/// with one more task, `other`, run beside them: on two threads when `parallel`, `other` first,
+/// the chunks on the other thread until it is done.
+pub(crate) fn map_chunks_beside<T: Send + Sync, U: Send + Sync>(
+    n: usize,
+    parallel: bool,
+    f: impl Fn(std::ops::Range<usize>) -> Vec<T> + Sync,
+    other: impl FnOnce() -> U + Send,
+) -> (Vec<T>, U) {
+    const CHUNK: usize = 64;
+    if !parallel {
+        return (f(0..n), other());
+    }
+    let chunks = n.div_ceil(CHUNK);
+    let out: Vec<OnceLock<Vec<T>>> = (0..chunks).map(|_| OnceLock::new()).collect();
+    let other = Mutex::new(Some(other));
+    let done = OnceLock::new();
+    run_graph(&vec![Vec::new(); chunks + 1], true, |t| {
+        if t == 0 {
+            let task = other.lock().unwrap_or_else(PoisonError::into_inner).take();
+            if let Some(task) = task {
+                let _ = done.set(task());
+            }
+        } else {
+            let c = t - 1;
+            let _ = out[c].set(f(c * CHUNK..n.min((c + 1) * CHUNK)));
+        }
+    });
+    let done = done.into_inner().expect("every task runs");
+    let out = out
+        .into_iter()
+        .flat_map(|c| c.into_inner().unwrap_or_default())
+        .collect();
+    (out, done)
+}
+
 /// The queue, whether or not a panicking worker held it (a panic never leaves it half updated:
 /// tasks run outside the lock).
 fn lock(queue: &Mutex<Queue>) -> MutexGuard<'_, Queue> {

@@ -29,7 +29,7 @@ use glam::{DMat3, DVec2, DVec3};
 use super::depth_fit::fit_depths;
 use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
 use super::infer::{infer, OrderWeights};
-use super::par::{map_chunks, run_graph};
+use super::par::{map_chunks_beside, run_graph};
 use super::prior::{
     crossing_cost, feet, frame_rotation, hinges, pair_misfit, reading_cos, rest_dir, rest_frames,
     rigid_pair, trunk_bones, trunk_cost, wrong_side_cost, FeetForward, Handedness, Hinge,
@@ -38,8 +38,8 @@ use super::prior::{
 use super::rigid;
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{
-    fourth_difference, noise_of_samples, noise_stride, second_difference_power,
-    second_difference_power_over, smooth_pair,
+    noise_of_samples, noise_stride, second_difference_power, second_difference_power_over,
+    smooth_pair,
 };
 use super::upright::upright;
 use super::Depth;
@@ -136,15 +136,26 @@ fn relative_track(frames: &[super::FrameObs], j: usize) -> Vec<Option<DVec2>> {
 /// trunk move slowly).
 pub fn shot_noise(skeleton: &Skeleton, frames: &[super::FrameObs]) -> f64 {
     // Each joint's runs of at least five frames clicked with the root, an x and a y series each
-    // ([`super::smooth::estimate_noise`]'s samples, read off the tracks without copying them).
-    let tracks: Vec<Vec<Option<DVec2>>> = (1..skeleton.len())
-        .map(|j| relative_track(frames, j))
-        .collect();
-    let series: Vec<(usize, usize, usize)> = tracks
-        .iter()
-        .enumerate()
-        .flat_map(|(k, at)| {
-            runs(frames.len(), |f| at[f].is_some())
+    // ([`super::smooth::estimate_noise`]'s samples). The tracks of every joint but the root, read
+    // frame by frame, one after another: not a number where the joint or the root is not
+    // clicked (a difference of two clicks that are numbers never is one).
+    let nf = frames.len();
+    let nk = skeleton.len().saturating_sub(1);
+    let mut tracks = vec![DVec2::NAN; nk * nf];
+    for (f, o) in frames.iter().enumerate() {
+        let Some(root) = click(o, 0) else {
+            continue;
+        };
+        for k in 0..nk {
+            if let Some(p) = click(o, k + 1) {
+                tracks[k * nf + f] = p - root;
+            }
+        }
+    }
+    let track = |k: usize| &tracks[k * nf..(k + 1) * nf];
+    let series: Vec<(usize, usize, usize)> = (0..nk)
+        .flat_map(|k| {
+            runs(nf, |f| !track(k)[f].x.is_nan())
                 .into_iter()
                 .filter(|(s, e)| e - s >= 5)
                 .map(move |(s, e)| (k, s, e))
@@ -152,15 +163,15 @@ pub fn shot_noise(skeleton: &Skeleton, frames: &[super::FrameObs]) -> f64 {
         .collect();
     let total: usize = series.iter().map(|&(_, s, e)| 2 * (e - s - 4)).sum();
     let stride = noise_stride(total);
+    // Their lower quartile does not depend on their order: both coordinates of a window at once.
     let mut samples = Vec::with_capacity(total / stride + 2 * series.len());
     for &(k, s, e) in &series {
-        let at = |f: usize| tracks[k][f].unwrap_or(DVec2::NAN);
-        let coords: [fn(DVec2) -> f64; 2] = [|p| p.x, |p| p.y];
-        for coord in coords {
-            samples.extend((s..e - 4).step_by(stride).map(|w| {
-                let v: [f64; 5] = std::array::from_fn(|i| coord(at(w + i)));
-                fourth_difference(&v).abs()
-            }));
+        let at = track(k);
+        for w in (s..e - 4).step_by(stride) {
+            let v = &at[w..w + 5];
+            let d = v[0] - 4.0 * v[1] + 6.0 * v[2] - 4.0 * v[3] + v[4];
+            samples.push(d.x.abs());
+            samples.push(d.y.abs());
         }
     }
     // A relative track carries the noise of two clicks.
@@ -639,15 +650,80 @@ pub fn solve_shot_with_tracks(
             refine_rigid_group(input, &members[p], p, &mut outs, noise);
         }
     }
-    for fl in held_contact_flips(
-        input,
-        tracks,
-        &outs,
-        &group_of,
-        (&hinges, &body, gain),
-        noise,
-        span_px,
-    ) {
+    let root = root.into_inner().unwrap_or_default();
+    // The frames `fs` (in order): the bits (the user's, else the solve's, else the rest pose's
+    // side), which of them the program chose, and the pose. Joint by joint over the frames, so
+    // that each bone's solution is read in order.
+    let assemble = |outs: &[Option<BoneOut>], fs: &[usize]| -> Vec<Assembled> {
+        let user = |f: usize, j: usize| frames[f].depth.get(j).copied().flatten();
+        let mut out: Vec<Assembled> = fs
+            .iter()
+            .map(|&f| {
+                let mut pose = FramePose::absent(nj);
+                pose.joints[0] = root.get(f).copied().flatten();
+                (pose, Vec::with_capacity(nj), Vec::with_capacity(nj))
+            })
+            .collect();
+        for (j, o) in outs.iter().enumerate().take(nj) {
+            let o = o.as_ref();
+            let parent = skel.joints[j].parent;
+            let rest = rest_bit(skel, j);
+            // Each bone's clamps are in frame order, at most one a frame.
+            let clamps = o.map_or(&[][..], |o| o.clamps.as_slice());
+            let mut k = clamps.partition_point(|c| c.0 < fs.first().copied().unwrap_or(0));
+            for (&f, (pose, bits, proposed)) in fs.iter().zip(out.iter_mut()) {
+                let given = user(f, j);
+                bits.push(o.and_then(|o| o.bits[f]).or(given).unwrap_or(rest));
+                proposed.push(parent.is_some() && given.is_none());
+                if noise <= 0.0 || j == 0 {
+                    continue;
+                }
+                let bone = o.and_then(|o| o.bone[f]);
+                if let (Some(pp), Some(b)) = (pose.joints[parent.unwrap_or(0)], bone) {
+                    pose.joints[j] = Some(pp + b);
+                }
+                while k < clamps.len() && clamps[k].0 < f {
+                    k += 1;
+                }
+                if let Some((_, c)) = clamps.get(k).filter(|c| c.0 == f) {
+                    pose.clamped.push(*c);
+                }
+            }
+        }
+        if noise <= 0.0 {
+            for (&f, (pose, bits, _)) in fs.iter().zip(out.iter_mut()) {
+                *pose = solve_frame(skel, &frames[f], bits, input.scales_at(f), 0.0);
+            }
+        }
+        out
+    };
+    // The held contacts' flips are looked for while the frames are put together from the bones
+    // as solved; the frames a flip turns are put together again after it.
+    let (assembled, flips) = map_chunks_beside(
+        nf,
+        nf * nj >= 4000,
+        |fs| assemble(&outs, &fs.collect::<Vec<usize>>()),
+        || {
+            held_contact_flips(
+                input,
+                tracks,
+                &outs,
+                &group_of,
+                (&hinges, &body, gain),
+                noise,
+                span_px,
+            )
+        },
+    );
+    let mut poses = Vec::with_capacity(nf);
+    let mut bits = Vec::with_capacity(nf);
+    let mut proposed = Vec::with_capacity(nf);
+    for (pose, b, p) in assembled {
+        poses.push(pose);
+        bits.push(b);
+        proposed.push(p);
+    }
+    for fl in &flips {
         let Some(o) = outs[fl.joint].as_mut() else {
             continue;
         };
@@ -663,53 +739,31 @@ pub fn solve_shot_with_tracks(
             }
         }
     }
-    let root = root.into_inner().unwrap_or_default();
-    let mut clamped: Vec<Vec<Clamp>> = vec![Vec::new(); nf];
-    for o in outs.iter().flatten() {
-        for (f, c) in &o.clamps {
-            clamped[*f].push(*c);
-        }
-    }
-    for c in &mut clamped {
-        c.sort_by_key(|c| c.joint);
-    }
-    // Frame by frame: the bits (the user's, else the solve's, else the rest pose's side),
-    // which of them the program chose, and the pose.
-    let frame = |f: usize| -> (FramePose, Vec<Depth>, Vec<bool>) {
-        let user = |j: usize| frames[f].depth.get(j).copied().flatten();
-        let bits: Vec<Depth> = (0..nj)
-            .map(|j| {
-                let solved = outs[j].as_ref().and_then(|o| o.bits[f]);
-                solved.or(user(j)).unwrap_or_else(|| rest_bit(skel, j))
-            })
-            .collect();
-        let proposed = (0..nj)
-            .map(|j| skel.joints[j].parent.is_some() && user(j).is_none())
-            .collect();
-        let pose = if noise <= 0.0 {
-            solve_frame(skel, &frames[f], &bits, input.scales_at(f), 0.0)
-        } else {
-            let mut pose = FramePose::absent(nj);
-            pose.joints[0] = root[f];
-            for (j, o) in outs.iter().enumerate().skip(1) {
-                let par = skel.joints[j].parent.unwrap_or(0);
-                let bone = o.as_ref().and_then(|o| o.bone[f]);
-                if let (Some(pp), Some(b)) = (pose.joints[par], bone) {
-                    pose.joints[j] = Some(pp + b);
-                }
-            }
-            pose.clamped = clamped[f].clone();
-            pose
+    // A flipped bone's bit and the joints it carries, put together again as `assemble` does
+    // (flips come only with noise, where a pose is its bones added up).
+    for fl in &flips {
+        let j = fl.joint;
+        let Some(o) = outs[j].as_ref() else {
+            continue;
         };
-        (pose, bits, proposed)
-    };
-    let mut poses = Vec::with_capacity(nf);
-    let mut bits = Vec::with_capacity(nf);
-    let mut proposed = Vec::with_capacity(nf);
-    for (pose, b, p) in map_chunks(nf, nf * nj >= 4000, frame) {
-        poses.push(pose);
-        bits.push(b);
-        proposed.push(p);
+        let mut below = vec![false; nj];
+        below[j] = true;
+        for k in j + 1..nj {
+            below[k] = skel.joints[k].parent.is_some_and(|p| below[p]);
+        }
+        for f in fl.start..fl.end {
+            let given = frames[f].depth.get(j).copied().flatten();
+            bits[f][j] = o.bits[f].or(given).unwrap_or_else(|| rest_bit(skel, j));
+            let pose = &mut poses[f];
+            for k in (j..nj).filter(|&k| below[k]) {
+                let parent = skel.joints[k].parent.unwrap_or(0);
+                let bone = outs[k].as_ref().and_then(|o| o.bone[f]);
+                pose.joints[k] = match (pose.joints[parent], bone) {
+                    (Some(pp), Some(b)) => Some(pp + b),
+                    _ => None,
+                };
+            }
+        }
     }
     let doubt = if params.margins {
         let hints: Vec<GroupHints> = hints.into_iter().flat_map(OnceLock::into_inner).collect();
@@ -968,6 +1022,9 @@ fn stiff_prior(prior: &mut [[f64; 2]], cos: &[Option<[f64; 2]>], r: f64, gain: f
         }
     }
 }
+
+/// A frame put together: its pose, bits and which of them the program chose.
+type Assembled = (FramePose, Vec<Depth>, Vec<bool>);
 
 /// What one bone's solve gives, per frame.
 struct BoneOut {
