@@ -257,7 +257,7 @@ fn solve_clicks(
         options,
         estimate,
         exact_scales,
-        smoothing,
+        (smoothing, false),
     )
 }
 
@@ -315,6 +315,9 @@ fn solve_held(
         noise_smoothing(shot_noise(skeleton, &merged_clicks), no_triples, user)
     });
     let exact_scales = estimate.scales(merged_options.pixels_per_unit, &options.segment_scales)?;
+    // The shot's own scale is the one reported: the merged frames' is not measured again unless
+    // segments' factors need it.
+    let settled = shot_ppu.is_some() && skeleton.segments.is_empty();
     let mut solved = solve_smoothed(
         skeleton,
         merged_frames.as_deref().unwrap_or(&merged_clicks),
@@ -323,7 +326,7 @@ fn solve_held(
         // Its per-frame figures pass through untouched: what each frame's clicks say.
         estimate,
         exact_scales,
-        smoothing,
+        (smoothing, settled),
     )?;
     solved.solution = expand(solved.solution, runs, clicked);
     if shot_ppu.is_some() {
@@ -334,7 +337,9 @@ fn solve_held(
 
 /// The solve of `frames` with the click noise `smoothing` (pixels per coordinate), from the first
 /// scale estimate and the scales it gives (those used when `smoothing` is 0). Of the estimate it
-/// reports, only the global scale and the segments' factors are its own.
+/// reports, only the global scale and the segments' factors are its own, measured on the smoothed
+/// clicks unless `settled` (a skeleton without segments whose scale the options give and the
+/// caller reports: the tracks are then smoothed for the solve alone).
 fn solve_smoothed(
     skeleton: &Skeleton,
     frames: &[FrameObs],
@@ -342,13 +347,18 @@ fn solve_smoothed(
     options: &SolveOptions,
     mut estimate: ScaleEstimate,
     exact_scales: Scales,
-    smoothing: f64,
+    (smoothing, settled): (f64, bool),
 ) -> Option<Solved> {
     let params = TemporalParams {
         margins: options.doubts,
         ..TemporalParams::new(smoothing)
     };
-    let (tracks, scales) = if smoothing > 0.0 {
+    let (tracks, scales) = if smoothing > 0.0 && settled {
+        (
+            smoothed_tracks(skeleton, frames, smoothing, params.xy_gain),
+            estimate.scales(options.pixels_per_unit, &options.segment_scales)?,
+        )
+    } else if smoothing > 0.0 {
         let sm = smoothed(skeleton, frames, smoothing, params.xy_gain);
         // What the shot says about its scale, robust to the noise (reported even when the user
         // gave one, which wins).
