@@ -8,7 +8,7 @@ use glam::DVec2;
 
 use super::holds::{expand, held_runs, merge, merge_times};
 use super::par::run_graph;
-use super::robust::{bone_bound, combine, misfit, triple_candidates_of};
+use super::robust::{bone_bound, combine, exactness, triple_candidates_of};
 use super::root::RootPlan;
 use super::scale::{
     estimate_scales, global_from_groups, group_bones, segment_factor, GroupScale, ScaleEstimate,
@@ -192,13 +192,15 @@ fn solve_clicks(
     options: &SolveOptions,
 ) -> Option<Solved> {
     let user_smoothing = options.smoothing.filter(|s| s.is_finite() && *s >= 0.0);
+    let user = options.pixels_per_unit.is_some();
+    let check = |s: &Scales| exactness(skeleton, clicked, s, EXACT_MISFIT, user);
     let scales_and_fit = || {
         let estimate = estimate_scales(skeleton, clicked, &options.segment_scales);
         let exact = estimate.scales(options.pixels_per_unit, &options.segment_scales);
         let fit = exact
             .as_ref()
             .filter(|_| user_smoothing.is_none())
-            .map(|s| misfit(skeleton, clicked, s));
+            .map(check);
         (estimate, exact, fit)
     };
     // The noise estimate needs no scale: on a long shot it is worked out beside them (in vain
@@ -223,14 +225,9 @@ fn solve_clicks(
     let smoothing = match user_smoothing {
         Some(s) => s,
         None => {
-            let (tri, excess) = fit.unwrap_or_else(|| misfit(skeleton, clicked, &exact_scales));
-            no_triples = tri.is_none();
-            let user = options.pixels_per_unit.is_some();
-            let exact = match tri {
-                Some(t) => t < EXACT_MISFIT && (!user || excess < 1e-6),
-                None => user && excess < 1e-6,
-            };
-            if exact {
+            let fit = fit.unwrap_or_else(|| check(&exact_scales));
+            no_triples = fit.no_triples;
+            if fit.exact {
                 0.0
             } else {
                 let s = noise.unwrap_or_else(|| shot_noise(skeleton, clicked));

@@ -165,29 +165,54 @@ pub(crate) fn triple_candidates_of(
     all
 }
 
-/// How far the clicks are from a rigid skeleton at these scales: the median over rigid triples
-/// and frames of the misfit of the third side once the depths of the first two follow from their
-/// lengths (relative to the triple's size; 0 for exact clicks), and the largest relative excess of
-/// a drawn bone over its length. `None` for the first when no triple is clicked.
-pub fn misfit(skeleton: &Skeleton, frames: &[FrameObs], scales: &Scales) -> (Option<f64>, f64) {
+/// Whether clicks are exact at some scales, and whether they show any rigid triple
+/// ([`exactness`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Exactness {
+    /// No rigid triple is clicked whole in any frame.
+    pub no_triples: bool,
+    pub exact: bool,
+}
+
+/// How far the clicks are from a rigid skeleton at these scales, against `limit`: exact when the
+/// median over rigid triples and frames of the misfit of the third side once the depths of the
+/// first two follow from their lengths (relative to the triple's size; 0 for exact clicks) is
+/// below `limit` and, with `user_scale` (a scale the user gave) or no triple clicked, no drawn
+/// bone is longer than its length by more than a millionth of it (no triple and no user scale:
+/// never exact). Noisy clicks are told as soon as more than half of every triple's frames are
+/// off by `limit` or more (the median is then too, whatever the rest), the bones' lengths only
+/// read where they decide.
+pub fn exactness(
+    skeleton: &Skeleton,
+    frames: &[FrameObs],
+    scales: &Scales,
+    limit: f64,
+    user_scale: bool,
+) -> Exactness {
     let rest = skeleton.rest_positions();
+    let triples: Vec<([usize; 3], [f64; 3], f64, f64)> = skeleton
+        .all_rigid_triples()
+        .into_iter()
+        .filter_map(|t| {
+            let seg = skeleton.joints[t[1]].segment;
+            if skeleton.joints[t[2]].segment != seg {
+                return None;
+            }
+            let ppu = scales.bone_ppu(skeleton, t[1]);
+            if !(ppu.is_finite() && ppu > 0.0) {
+                return None;
+            }
+            let r1 = rest[t[0]].distance_squared(rest[t[1]]);
+            let r2 = rest[t[1]].distance_squared(rest[t[2]]);
+            let r3 = rest[t[2]].distance_squared(rest[t[0]]);
+            let size = r1.max(r2).max(r3);
+            (size > 0.0).then_some((t, [r1, r2, r3], size, ppu))
+        })
+        .collect();
+    let most = triples.len() * frames.len();
     let mut res = Vec::new();
-    for t in skeleton.all_rigid_triples() {
-        let seg = skeleton.joints[t[1]].segment;
-        if skeleton.joints[t[2]].segment != seg {
-            continue;
-        }
-        let ppu = scales.bone_ppu(skeleton, t[1]);
-        if !(ppu.is_finite() && ppu > 0.0) {
-            continue;
-        }
-        let r1 = rest[t[0]].distance_squared(rest[t[1]]);
-        let r2 = rest[t[1]].distance_squared(rest[t[2]]);
-        let r3 = rest[t[2]].distance_squared(rest[t[0]]);
-        let size = r1.max(r2).max(r3);
-        if size <= 0.0 {
-            continue;
-        }
+    let mut off = 0usize;
+    for (t, [r1, r2, r3], size, ppu) in triples {
         for f in frames {
             let (Some(a), Some(b), Some(c)) = (click(f, t[0]), click(f, t[1]), click(f, t[2]))
             else {
@@ -204,23 +229,44 @@ pub fn misfit(skeleton: &Skeleton, frames: &[FrameObs], scales: &Scales) -> (Opt
                 .abs()
                 .min(((z1 - z2).powi(2) - want).abs())
                 + over;
-            res.push(e / size);
+            let e = e / size;
+            // At or above the limit in the order the median sorts them by.
+            if e.total_cmp(&limit).is_ge() {
+                off += 1;
+                if 2 * off > most {
+                    return Exactness {
+                        no_triples: false,
+                        exact: false,
+                    };
+                }
+            }
+            res.push(e);
         }
     }
-    let mut excess: f64 = 0.0;
-    for f in frames {
-        for j in skeleton.bones() {
-            let p = skeleton.joints[j].parent.unwrap_or(0);
-            let (Some(a), Some(b)) = (click(f, j), click(f, p)) else {
-                continue;
-            };
-            let r = skeleton.bone_length(j) * scales.bone_ppu(skeleton, j);
-            if r > 0.0 {
-                excess = excess.max((a - b).length() / r - 1.0);
+    let lengths_kept = || {
+        let mut excess: f64 = 0.0;
+        for f in frames {
+            for j in skeleton.bones() {
+                let p = skeleton.joints[j].parent.unwrap_or(0);
+                let (Some(a), Some(b)) = (click(f, j), click(f, p)) else {
+                    continue;
+                };
+                let r = skeleton.bone_length(j) * scales.bone_ppu(skeleton, j);
+                if r > 0.0 {
+                    excess = excess.max((a - b).length() / r - 1.0);
+                }
             }
         }
+        excess < 1e-6
+    };
+    let tri = median(&mut res);
+    Exactness {
+        no_triples: tri.is_none(),
+        exact: match tri {
+            Some(t) => t < limit && (!user_scale || lengths_kept()),
+            None => user_scale && lengths_kept(),
+        },
     }
-    (median(&mut res), excess)
 }
 
 #[cfg(test)]
@@ -229,6 +275,108 @@ mod tests {
     use crate::solve::scale::weighted_median;
     use crate::synth::Rng;
     use glam::{DQuat, DVec3};
+
+    /// Clicks of the rest pose turned at random and drawn at `ppu`, with `noise` px in the frames
+    /// `noisy(f)` says.
+    fn turned_clicks(
+        skel: &Skeleton,
+        n: usize,
+        ppu: f64,
+        noise: f64,
+        noisy: impl Fn(usize) -> bool,
+    ) -> Vec<FrameObs> {
+        let mut rng = Rng::new(5);
+        let rest = skel.rest_positions();
+        (0..n)
+            .map(|f| {
+                let q = DQuat::from_euler(
+                    glam::EulerRot::YXZ,
+                    rng.uniform() * std::f64::consts::TAU,
+                    rng.uniform() - 0.5,
+                    rng.uniform() - 0.5,
+                );
+                let s = if noisy(f) { noise } else { 0.0 };
+                let points = rest
+                    .iter()
+                    .map(|&p| {
+                        let w = q * p * ppu;
+                        Some(DVec2::new(w.x + s * rng.gauss(), -w.y + s * rng.gauss()))
+                    })
+                    .collect();
+                FrameObs {
+                    points,
+                    depth: vec![None; skel.len()],
+                }
+            })
+            .collect()
+    }
+
+    /// Exact clicks are told from noisy ones by the median of the triples' misfits, however the
+    /// noisy frames are placed (the check stops once more than half of them are off), and
+    /// without triples by the bones' lengths at a user's scale.
+    #[test]
+    fn exact_clicks_are_those_whose_triples_keep_their_shape_in_most_frames() {
+        let v = |x: f64, y: f64, z: f64| DVec3::new(x, y, z);
+        let tree = [
+            ("root", None, v(0.0, 0.0, 0.0)),
+            ("a", Some("root"), v(0.5, 0.0, 0.0)),
+            ("b", Some("root"), v(0.0, 0.0, 0.5)),
+            ("s", Some("root"), v(0.0, 0.5, 0.0)),
+        ]
+        .map(|(n, p, o)| (n.to_string(), p.map(str::to_string), o));
+        let skel = Skeleton::from_tree("pelvis", &tree).unwrap();
+        let ppu = 100.0;
+        let scales = Scales::uniform(ppu, &skel);
+        let check = |frames: &[FrameObs], user| exactness(&skel, frames, &scales, 1e-6, user);
+        let exact = Exactness {
+            no_triples: false,
+            exact: true,
+        };
+        let noisy = Exactness {
+            no_triples: false,
+            exact: false,
+        };
+        for user in [false, true] {
+            assert_eq!(
+                check(&turned_clicks(&skel, 100, ppu, 1.0, |_| false), user),
+                exact
+            );
+            // Off in 40 of 100 frames: the first 40, the last 40, every other of the first 80 (at a
+            // user's scale their bones are drawn too long for exact clicks, though).
+            for off in [|f| f < 40, |f| f >= 60, |f| f < 80 && f % 2 == 0] as [fn(usize) -> bool; 3]
+            {
+                assert_eq!(
+                    check(&turned_clicks(&skel, 100, ppu, 1.0, off), user),
+                    if user { noisy } else { exact }
+                );
+            }
+            for off in [|f| f < 60, |f| f >= 40, |f| f % 5 != 0] as [fn(usize) -> bool; 3] {
+                assert_eq!(
+                    check(&turned_clicks(&skel, 100, ppu, 1.0, off), user),
+                    noisy
+                );
+            }
+        }
+        // A chain has no triple: exact only at a user's scale, with no bone drawn too long.
+        let tree = [
+            ("root", None, v(0.0, 0.0, 0.0)),
+            ("a", Some("root"), v(0.0, 0.5, 0.0)),
+            ("b", Some("a"), v(0.0, 0.5, 0.0)),
+        ]
+        .map(|(n, p, o)| (n.to_string(), p.map(str::to_string), o));
+        let chain = Skeleton::from_tree("chain", &tree).unwrap();
+        let frames = turned_clicks(&chain, 50, ppu, 1.0, |_| false);
+        let scales = Scales::uniform(ppu, &chain);
+        let at = |scales: &Scales, user| exactness(&chain, &frames, scales, 1e-6, user);
+        let told = |exact| Exactness {
+            no_triples: true,
+            exact,
+        };
+        assert_eq!(at(&scales, true), told(true));
+        assert_eq!(at(&scales, false), told(false));
+        // Drawn 1 % longer than the scale says.
+        assert_eq!(at(&Scales::uniform(ppu / 1.01, &chain), true), told(false));
+    }
 
     /// A pelvis of three short bones (triangles 0.5 a side) and, above it, a joint with two
     /// children nearly in line (a triangle 1 and 2 long, 0.6 degrees from straight): by its size
