@@ -276,16 +276,16 @@ mod tests {
     use crate::synth::Rng;
     use glam::{DQuat, DVec3};
 
-    /// Clicks of the rest pose turned at random and drawn at `ppu`, with `noise` px in the frames
-    /// `noisy(f)` says.
+    /// Clicks of the rest pose turned at random (draws from `seed`) and drawn at `ppu`, with
+    /// `noise` px in the frames `noisy(f)` says.
     fn turned_clicks(
         skel: &Skeleton,
-        n: usize,
+        (n, seed): (usize, u64),
         ppu: f64,
         noise: f64,
         noisy: impl Fn(usize) -> bool,
     ) -> Vec<FrameObs> {
-        let mut rng = Rng::new(5);
+        let mut rng = Rng::new(seed);
         let rest = skel.rest_positions();
         (0..n)
             .map(|f| {
@@ -338,7 +338,7 @@ mod tests {
         };
         for user in [false, true] {
             assert_eq!(
-                check(&turned_clicks(&skel, 100, ppu, 1.0, |_| false), user),
+                check(&turned_clicks(&skel, (100, 5), ppu, 1.0, |_| false), user),
                 exact
             );
             // Off in 40 of 100 frames: the first 40, the last 40, every other of the first 80 (at a
@@ -346,13 +346,13 @@ mod tests {
             for off in [|f| f < 40, |f| f >= 60, |f| f < 80 && f % 2 == 0] as [fn(usize) -> bool; 3]
             {
                 assert_eq!(
-                    check(&turned_clicks(&skel, 100, ppu, 1.0, off), user),
+                    check(&turned_clicks(&skel, (100, 5), ppu, 1.0, off), user),
                     if user { noisy } else { exact }
                 );
             }
             for off in [|f| f < 60, |f| f >= 40, |f| f % 5 != 0] as [fn(usize) -> bool; 3] {
                 assert_eq!(
-                    check(&turned_clicks(&skel, 100, ppu, 1.0, off), user),
+                    check(&turned_clicks(&skel, (100, 5), ppu, 1.0, off), user),
                     noisy
                 );
             }
@@ -365,7 +365,7 @@ mod tests {
         ]
         .map(|(n, p, o)| (n.to_string(), p.map(str::to_string), o));
         let chain = Skeleton::from_tree("chain", &tree).unwrap();
-        let frames = turned_clicks(&chain, 50, ppu, 1.0, |_| false);
+        let frames = turned_clicks(&chain, (50, 5), ppu, 1.0, |_| false);
         let scales = Scales::uniform(ppu, &chain);
         let at = |scales: &Scales, user| exactness(&chain, &frames, scales, 1e-6, user);
         let told = |exact| Exactness {
@@ -396,25 +396,8 @@ mod tests {
         .map(|(n, p, o)| (n.to_string(), p.map(str::to_string), o));
         let skel = Skeleton::from_tree("fan", &tree).unwrap();
         let ppu = 100.0;
-        let mut rng = Rng::new(3);
-        let rest = skel.rest_positions();
-        let frames: Vec<Vec<DVec2>> = (0..200)
-            .map(|_| {
-                let q = DQuat::from_euler(
-                    glam::EulerRot::YXZ,
-                    rng.uniform() * std::f64::consts::TAU,
-                    rng.uniform() - 0.5,
-                    rng.uniform() - 0.5,
-                );
-                rest.iter()
-                    .map(|&p| {
-                        let w = q * p * ppu;
-                        DVec2::new(w.x + 0.5 * rng.gauss(), -w.y + 0.5 * rng.gauss())
-                    })
-                    .collect()
-            })
-            .collect();
-        let click = |f: usize, j: usize| Some(frames[f][j]);
+        let frames = turned_clicks(&skel, (200, 3), ppu, 0.5, |_| true);
+        let click = |f: usize, j: usize| frames[f].points[j];
         let mut cands = triple_candidates_of(&skel, frames.len(), click, &[Some(ppu)]).remove(0);
         let est = weighted_median(&mut cands).unwrap();
         assert!((est / ppu - 1.0).abs() < 0.003, "{est} against {ppu}");
