@@ -87,19 +87,12 @@ pub(crate) fn map_chunks<T: Send + Sync>(
     parallel: bool,
     f: impl Fn(usize) -> T + Sync,
 ) -> Vec<T> {
-    const CHUNK: usize = 64;
-    if !parallel || n <= CHUNK {
-        return (0..n).map(f).collect();
-    }
-    let chunks = n.div_ceil(CHUNK);
-    let out: Vec<OnceLock<Vec<T>>> = (0..chunks).map(|_| OnceLock::new()).collect();
-    run_graph(&vec![Vec::new(); chunks], true, |c| {
-        let _ = out[c].set((c * CHUNK..n.min((c + 1) * CHUNK)).map(&f).collect());
-    });
-    out.into_iter()
-        .flat_map(|c| c.into_inner().unwrap_or_default())
-        .collect()
+    let chunk = |r: std::ops::Range<usize>| r.map(&f).collect();
+    map_chunks_beside(n, parallel && n > CHUNK, chunk, || ()).0
 }
+
+/// How many items [`map_chunks`] and [`map_chunks_beside`] hand a thread at a time.
+const CHUNK: usize = 64;
 
 /// The items of `0..n` made by `f` in chunks (a range of them at a time, its items in order),
 /// with one more task, `other`, run beside them: on two threads when `parallel`, `other` first,
@@ -110,7 +103,6 @@ pub(crate) fn map_chunks_beside<T: Send + Sync, U: Send + Sync>(
     f: impl Fn(std::ops::Range<usize>) -> Vec<T> + Sync,
     other: impl FnOnce() -> U + Send,
 ) -> (Vec<T>, U) {
-    const CHUNK: usize = 64;
     if !parallel {
         return (f(0..n), other());
     }
@@ -210,6 +202,19 @@ mod tests {
                 assert_eq!(was, usize::MAX, "task {t} ran twice");
             });
             assert!(at.iter().all(|a| a.load(Ordering::SeqCst) < n));
+        }
+    }
+
+    #[test]
+    fn chunks_come_back_in_order_with_the_task_beside_them() {
+        for n in [0, 1, 63, 64, 65, 1000] {
+            let want: Vec<usize> = (0..n).map(|i| i * i).collect();
+            for parallel in [false, true] {
+                assert_eq!(map_chunks(n, parallel, |i| i * i), want);
+                let (got, other) =
+                    map_chunks_beside(n, parallel, |r| r.map(|i| i * i).collect(), || n + 1);
+                assert_eq!((got, other), (want.clone(), n + 1));
+            }
         }
     }
 
