@@ -43,8 +43,29 @@ fn offsets() -> impl Strategy<Value = Vec<[f64; 3]>> {
     prop::collection::vec(prop::array::uniform3(-1.0f64..1.0), 1..30)
 }
 
-/// The triangle `tri` turned by `rot` and drawn at `ppu` (orthographic): its clicks and rest
-/// sides, `None` when it is nearly edge-on or tiny (the three-point rule needs area).
+/// A triangle turned at random and drawn at a scale `ppu` (orthographic): its clicks, rest sides
+/// and `ppu`, where it is neither nearly edge-on nor tiny (the three-point rule needs area).
+fn seen_triangles() -> impl Strategy<Value = ([DVec2; 3], [f64; 3], f64)> {
+    (
+        prop::array::uniform3(prop::array::uniform3(-1.0f64..1.0)),
+        prop::array::uniform3(-3.2f64..3.2),
+        5.0f64..2000.0,
+    )
+        .prop_filter_map("edge-on or tiny", |(tri, rot, ppu)| {
+            seen_triangle(tri, rot, ppu).map(|(uv, r)| (uv, r, ppu))
+        })
+}
+
+/// The candidate of `c` nearest `to`.
+fn nearest(c: &[f64], to: f64) -> f64 {
+    c.iter()
+        .copied()
+        .min_by(|a, b| (a - to).abs().total_cmp(&(b - to).abs()))
+        .unwrap()
+}
+
+/// The triangle `tri` turned by `rot` and drawn at `ppu`: its clicks and rest sides, `None` when
+/// it is nearly edge-on or tiny.
 fn seen_triangle(tri: [[f64; 3]; 3], rot: [f64; 3], ppu: f64) -> Option<([DVec2; 3], [f64; 3])> {
     let q = DQuat::from_euler(glam::EulerRot::ZXY, rot[0], rot[1], rot[2]);
     let p = tri.map(|t| q * DVec3::from(t));
@@ -90,40 +111,20 @@ proptest! {
     }
 
     #[test]
-    fn three_points_recover_the_scale(
-        tri in prop::array::uniform3(prop::array::uniform3(-1.0f64..1.0)),
-        rot in prop::array::uniform3(-3.2f64..3.2),
-        ppu in 5.0f64..2000.0,
-    ) {
-        let seen = seen_triangle(tri, rot, ppu);
-        prop_assume!(seen.is_some());
-        let (uv, r) = seen.unwrap();
+    fn three_points_recover_the_scale((uv, r, ppu) in seen_triangles()) {
         let c = scale_candidates_from_triple(uv, r);
         prop_assert!(c.iter().any(|&x| (x - ppu).abs() <= 1e-5 * ppu), "{c:?} lacks {ppu}");
     }
 
     #[test]
-    fn a_candidates_variance_is_how_it_moves_with_the_clicks(
-        tri in prop::array::uniform3(prop::array::uniform3(-1.0f64..1.0)),
-        rot in prop::array::uniform3(-3.2f64..3.2),
-        ppu in 5.0f64..2000.0,
-    ) {
-        let seen = seen_triangle(tri, rot, ppu);
-        prop_assume!(seen.is_some());
-        let (uv, r) = seen.unwrap();
+    fn a_candidates_variance_is_how_it_moves_with_the_clicks((uv, r, ppu) in seen_triangles()) {
         let c = scale_candidates_from_triple(uv, r);
         // Away from a double root, where the candidate's slope is steep.
         prop_assume!(c.len() == 2 && c[1] > 1.05 * c[0]);
-        let ppu = c.iter().copied().min_by(|a, b| (a - ppu).abs().total_cmp(&(b - ppu).abs())).unwrap();
+        let ppu = nearest(&c, ppu);
         // Central differences over the six click coordinates, the same root followed.
         let h = 1e-5 * ppu;
-        let at = |uv: [DVec2; 3]| {
-            scale_candidates_from_triple(uv, r)
-                .iter()
-                .copied()
-                .min_by(|a, b| (a - ppu).abs().total_cmp(&(b - ppu).abs()))
-                .unwrap()
-        };
+        let at = |uv: [DVec2; 3]| nearest(&scale_candidates_from_triple(uv, r), ppu);
         let mut fd = 0.0;
         for i in 0..3 {
             for d in [DVec2::X, DVec2::Y] {

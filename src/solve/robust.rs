@@ -311,20 +311,30 @@ mod tests {
             .collect()
     }
 
+    /// A pelvis of three short bones (0.5 long, at right angles: rigid triangles) from the root,
+    /// and the joints of `above` (name, parent, offset).
+    fn pelvis(name: &str, above: &[(&str, &str, DVec3)]) -> Skeleton {
+        let v = |x: f64, y: f64, z: f64| DVec3::new(x, y, z);
+        let tree: Vec<(String, Option<String>, DVec3)> = [
+            ("root", None, v(0.0, 0.0, 0.0)),
+            ("a", Some("root"), v(0.5, 0.0, 0.0)),
+            ("b", Some("root"), v(0.0, 0.0, 0.5)),
+            ("s", Some("root"), v(0.0, 0.5, 0.0)),
+        ]
+        .into_iter()
+        .chain(above.iter().map(|&(n, p, o)| (n, Some(p), o)))
+        .map(|(n, p, o)| (n.to_string(), p.map(str::to_string), o))
+        .collect();
+        Skeleton::from_tree(name, &tree).unwrap()
+    }
+
     /// Exact clicks are told from noisy ones by the median of the triples' misfits, however the
     /// noisy frames are placed (the check stops once more than half of them are off), and
     /// without triples by the bones' lengths at a user's scale.
     #[test]
     fn exact_clicks_are_those_whose_triples_keep_their_shape_in_most_frames() {
         let v = |x: f64, y: f64, z: f64| DVec3::new(x, y, z);
-        let tree = [
-            ("root", None, v(0.0, 0.0, 0.0)),
-            ("a", Some("root"), v(0.5, 0.0, 0.0)),
-            ("b", Some("root"), v(0.0, 0.0, 0.5)),
-            ("s", Some("root"), v(0.0, 0.5, 0.0)),
-        ]
-        .map(|(n, p, o)| (n.to_string(), p.map(str::to_string), o));
-        let skel = Skeleton::from_tree("pelvis", &tree).unwrap();
+        let skel = pelvis("pelvis", &[]);
         let ppu = 100.0;
         let scales = Scales::uniform(ppu, &skel);
         let check = |frames: &[FrameObs], user| exactness(&skel, frames, &scales, 1e-6, user);
@@ -384,17 +394,13 @@ mod tests {
     /// every click's noise.
     #[test]
     fn a_nearly_straight_triangle_does_not_outvote_the_pelvis() {
-        let v = |x: f64, y: f64, z: f64| DVec3::new(x, y, z);
-        let tree = [
-            ("root", None, v(0.0, 0.0, 0.0)),
-            ("a", Some("root"), v(0.5, 0.0, 0.0)),
-            ("b", Some("root"), v(0.0, 0.0, 0.5)),
-            ("s", Some("root"), v(0.0, 0.5, 0.0)),
-            ("c", Some("s"), v(0.0, 1.0, 0.0)),
-            ("d", Some("s"), v(0.02, 2.0, 0.0)),
-        ]
-        .map(|(n, p, o)| (n.to_string(), p.map(str::to_string), o));
-        let skel = Skeleton::from_tree("fan", &tree).unwrap();
+        let skel = pelvis(
+            "fan",
+            &[
+                ("c", "s", DVec3::new(0.0, 1.0, 0.0)),
+                ("d", "s", DVec3::new(0.02, 2.0, 0.0)),
+            ],
+        );
         let ppu = 100.0;
         let frames = turned_clicks(&skel, (200, 3), ppu, 0.5, |_| true);
         let click = |f: usize, j: usize| frames[f].points[j];
