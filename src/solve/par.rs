@@ -2,7 +2,9 @@
 //! millisecond each, some waiting on others (a bone on its parent's depth), so they are handed
 //! out as they become ready rather than split in two fixed halves, which leaves a thread idle
 //! when one half holds the longer chain. Every piece's result depends on its inputs only, never
-//! on which thread ran it or when: the answer is the same on one thread or two.
+//! on which thread ran it or when: the answer is the same on one thread or two. The second
+//! thread is kept between solves ([`join`]): a solve shares out its work five or six times, and
+//! starting a thread each time cost some 0.4 ms of a solve's 8.
 
 use std::sync::{Condvar, Mutex, MutexGuard, OnceLock, PoisonError};
 
@@ -68,15 +70,164 @@ pub(crate) fn run_graph(deps: &[Vec<usize>], parallel: bool, task: impl Fn(usize
         }
     };
     if parallel && n > 1 {
-        std::thread::scope(|sc| {
-            let other = sc.spawn(worker);
-            worker();
-            if let Err(e) = other.join() {
-                std::panic::resume_unwind(e);
-            }
-        });
+        join(worker, worker);
     } else {
         worker();
+    }
+}
+
+/// `a()` on another thread beside `b()` on this one, both finished before it returns (a panic in
+/// either is passed on once both are). The other thread is this thread's helper, started the
+/// first time and kept waiting between calls (starting a thread costs several times a wake-up);
+/// a call made while the helper is busy (from `b`) starts a scoped thread instead.
+pub(crate) fn join<A, B, RA, RB>(a: A, b: B) -> (RA, RB)
+where
+    A: FnOnce() -> RA + Send,
+    RA: Send,
+    B: FnOnce() -> RB,
+{
+    let helper = HELPER.try_with(|h| h.take()).ok().flatten();
+    let Some(helper) = helper else {
+        return std::thread::scope(|sc| {
+            let other = sc.spawn(a);
+            let rb = b();
+            match other.join() {
+                Ok(ra) => (ra, rb),
+                Err(e) => std::panic::resume_unwind(e),
+            }
+        });
+    };
+    // Put back (for the next call) however this one ends.
+    struct Return(Option<Helper>);
+    impl Drop for Return {
+        fn drop(&mut self) {
+            let h = self.0.take();
+            let _ = HELPER.try_with(|slot| slot.set(h));
+        }
+    }
+    let back = Return(Some(helper));
+    let helper = back.0.as_ref().expect("just put there");
+    let mut ra = None;
+    let job = || ra = Some(a());
+    let job: Box<dyn FnOnce() + Send + '_> = Box::new(job);
+    // SAFETY: the job borrows from this frame; `Pending` waits in its drop, on every path out of
+    // this function (a panic in `b` included), until the helper has run it and let it go, so
+    // nothing it borrows is used after this frame ends.
+    let job: Job = unsafe { std::mem::transmute::<Box<dyn FnOnce() + Send + '_>, Job>(job) };
+    let pending = helper.send(job);
+    let rb = b();
+    let outcome = pending.wait();
+    if let Err(e) = outcome {
+        std::panic::resume_unwind(e);
+    }
+    (ra.expect("the helper ran the job"), rb)
+}
+
+/// A job for a helper thread, its borrows' lifetime erased (see [`join`]).
+type Job = Box<dyn FnOnce() + Send + 'static>;
+
+/// What a job left: nothing, or its panic.
+type Outcome = Result<(), Box<dyn std::any::Any + Send>>;
+
+enum Slot {
+    Idle,
+    Job(Job),
+    Done(Outcome),
+    Quit,
+}
+
+/// A thread kept for one calling thread's [`join`]s.
+struct Helper {
+    shared: std::sync::Arc<(Mutex<Slot>, Condvar)>,
+}
+
+std::thread_local! {
+    /// This thread's helper: `None` before it is needed and while a `join` holds it.
+    static HELPER: std::cell::Cell<Option<Helper>> = std::cell::Cell::new(Some(Helper::start()));
+}
+
+impl Helper {
+    fn start() -> Helper {
+        let shared = std::sync::Arc::new((Mutex::new(Slot::Idle), Condvar::new()));
+        let theirs = shared.clone();
+        std::thread::Builder::new()
+            .name("celcap-helper".into())
+            .spawn(move || {
+                let (slot, wake) = &*theirs;
+                let mut s = slot.lock().unwrap_or_else(PoisonError::into_inner);
+                loop {
+                    match std::mem::replace(&mut *s, Slot::Idle) {
+                        Slot::Job(job) => {
+                            drop(s);
+                            let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(job));
+                            s = slot.lock().unwrap_or_else(PoisonError::into_inner);
+                            *s = Slot::Done(out);
+                            wake.notify_all();
+                        }
+                        Slot::Quit => return,
+                        other => {
+                            *s = other;
+                            s = wake.wait(s).unwrap_or_else(PoisonError::into_inner);
+                        }
+                    }
+                }
+            })
+            .expect("a helper thread starts");
+        Helper { shared }
+    }
+
+    fn send(&self, job: Job) -> Pending<'_> {
+        let (slot, wake) = &*self.shared;
+        *slot.lock().unwrap_or_else(PoisonError::into_inner) = Slot::Job(job);
+        wake.notify_all();
+        Pending(self, None)
+    }
+}
+
+impl Drop for Helper {
+    fn drop(&mut self) {
+        let (slot, wake) = &*self.shared;
+        *slot.lock().unwrap_or_else(PoisonError::into_inner) = Slot::Quit;
+        wake.notify_all();
+    }
+}
+
+/// A job handed to a helper: waited for when dropped (its outcome, once it has one).
+struct Pending<'a>(&'a Helper, Option<Outcome>);
+
+impl Pending<'_> {
+    fn wait(mut self) -> Outcome {
+        self.finish();
+        let out = self.1.take().expect("finished");
+        // Nothing left to wait for.
+        std::mem::forget(self);
+        out
+    }
+
+    fn finish(&mut self) {
+        if self.1.is_some() {
+            return;
+        }
+        let (slot, wake) = &*self.0.shared;
+        let mut s = slot.lock().unwrap_or_else(PoisonError::into_inner);
+        loop {
+            match std::mem::replace(&mut *s, Slot::Idle) {
+                Slot::Done(out) => {
+                    self.1 = Some(out);
+                    return;
+                }
+                other => {
+                    *s = other;
+                    s = wake.wait(s).unwrap_or_else(PoisonError::into_inner);
+                }
+            }
+        }
+    }
+}
+
+impl Drop for Pending<'_> {
+    fn drop(&mut self) {
+        self.finish();
     }
 }
 
@@ -216,6 +367,74 @@ mod tests {
                 assert_eq!((got, other), (want.clone(), n + 1));
             }
         }
+    }
+
+    #[test]
+    fn join_runs_both_and_gives_back_both_answers() {
+        let text = String::from("borrowed");
+        for k in 0..50usize {
+            let (a, b) = join(|| text.len() + k, || k * 2);
+            assert_eq!((a, b), (8 + k, 2 * k));
+        }
+        // The helper's thread is not this one.
+        let (theirs, ours) = join(
+            || std::thread::current().id(),
+            || std::thread::current().id(),
+        );
+        assert_ne!(theirs, ours);
+    }
+
+    #[test]
+    fn joins_nest_and_run_from_many_threads_at_once() {
+        let sum = |n: usize| (0..n).sum::<usize>();
+        std::thread::scope(|sc| {
+            for t in 0..4 {
+                sc.spawn(move || {
+                    for k in 0..20 {
+                        // Nested in both halves: the first on the helper's own helper, the second
+                        // (the helper busy) on a scoped thread.
+                        let ((a, b), (c, d)) =
+                            join(|| join(|| sum(k), || sum(t)), || join(|| sum(t + k), || k));
+                        assert_eq!((a, b, c, d), (sum(k), sum(t), sum(t + k), k));
+                    }
+                });
+            }
+        });
+    }
+
+    #[test]
+    fn a_panic_on_either_side_is_passed_on_and_the_helper_still_works() {
+        for side in 0..2 {
+            let r = std::panic::catch_unwind(|| {
+                join(
+                    || assert!(side != 0, "the helper's side"),
+                    || assert!(side != 1, "this side"),
+                )
+            });
+            let e = r.expect_err("a panic");
+            let msg = (e.downcast_ref::<&str>().copied())
+                .or(e.downcast_ref::<String>().map(String::as_str))
+                .unwrap_or_default();
+            let want = ["the helper's side", "this side"][side];
+            assert!(msg.contains(want), "{msg}");
+            assert_eq!(join(|| 1, || 2), (1, 2));
+        }
+        // A panic on this side waits for the helper's job, which borrows from this frame.
+        let done = std::sync::atomic::AtomicBool::new(false);
+        let r = std::panic::catch_unwind(|| {
+            join(
+                || {
+                    std::thread::sleep(std::time::Duration::from_millis(50));
+                    done.store(true, Ordering::SeqCst);
+                },
+                || panic!("early"),
+            )
+        });
+        assert!(r.is_err());
+        assert!(
+            done.load(Ordering::SeqCst),
+            "returned before the helper's job was done"
+        );
     }
 
     #[test]

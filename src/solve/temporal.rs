@@ -333,10 +333,7 @@ pub fn smoothed_tracks(
         }
     };
     if nf * nj >= 4000 {
-        std::thread::scope(|sc| {
-            sc.spawn(|| work(hi, lam_hi, half));
-            work(lo, lam_lo, 0);
-        });
+        super::par::join(|| work(hi, lam_hi, half), || work(lo, lam_lo, 0));
     } else {
         work(lo, lam_lo, 0);
         work(hi, lam_hi, half);
