@@ -1546,13 +1546,10 @@ fn sibling_hints(
         let refine = noise > 0.0 && own_group(skel, &members, p);
         let mut group: Vec<rigid::Member> = Vec::with_capacity(k);
         let mut refined = [0.0; rigid::MAX_MEMBERS];
-        let drawn = |f: usize| -> Option<Vec<DVec2>> {
-            members
-                .iter()
-                .map(|&c| drawings[c][f].map(|(_, q)| q))
-                .collect()
-        };
         let all_drawn = |f: usize| members.iter().all(|&c| drawings[c][f].is_some());
+        // A frame's members as drawn, their depth magnitudes and the user's bits (one buffer
+        // each, refilled frame by frame).
+        let (mut d, mut a, mut user) = (Vec::with_capacity(k), Vec::with_capacity(k), Vec::new());
         for (s, e) in runs(nf, all_drawn) {
             let len = e - s;
             let mut z = vec![0.0; len * k];
@@ -1560,16 +1557,21 @@ fn sibling_hints(
             let mut pats = vec![0usize; len];
             let mut prior = vec![[0.0; 2]; len];
             for f in s..e {
-                let d = drawn(f).unwrap();
-                let a: Vec<f64> = members
-                    .iter()
-                    .zip(&d)
-                    .map(|(&c, q)| bone_depth(skel.bone_length(c), q.length()).0)
-                    .collect();
-                let user: Vec<Option<Depth>> = members
-                    .iter()
-                    .map(|&c| frames[f].depth.get(c).copied().flatten())
-                    .collect();
+                d.clear();
+                d.extend(members.iter().flat_map(|&c| drawings[c][f].map(|(_, q)| q)));
+                a.clear();
+                a.extend(
+                    members
+                        .iter()
+                        .zip(&d)
+                        .map(|(&c, q)| bone_depth(skel.bone_length(c), q.length()).0),
+                );
+                user.clear();
+                user.extend(
+                    members
+                        .iter()
+                        .map(|&c| frames[f].depth.get(c).copied().flatten()),
+                );
                 // Patterns: bit i set = member i on the other side of member 0.
                 let mut best = (f64::INFINITY, 0usize, None);
                 for m in 0..(1usize << (k - 1)) {
