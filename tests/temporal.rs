@@ -133,6 +133,30 @@ fn strength_zero_is_the_paper_answer_and_a_user_scale_wins() {
     assert_eq!(solved.scales.pixels_per_unit, ppu);
 }
 
+#[test]
+fn the_shots_own_scale_is_reported_beside_a_user_scale() {
+    // Noisy clicks, no held drawings: the scale the shot says is measured on the same smoothed
+    // clicks whether or not the user gives one, and reported the same.
+    let s = shot("dab.bvh", 30.0, 1.0, 5, 60);
+    let estimated = solve_observations(&s.skel, &s.obs, &s.times, &SolveOptions::default());
+    let estimated = estimated.unwrap();
+    let shot_ppu = estimated.estimate.pixels_per_unit.expect("a scale");
+    assert_eq!(estimated.scales.pixels_per_unit, shot_ppu);
+    assert!(
+        (shot_ppu / s.view.pixels_per_unit - 1.0).abs() < 0.02,
+        "{shot_ppu}"
+    );
+    let ppu = s.view.pixels_per_unit * 1.05;
+    let o = SolveOptions {
+        pixels_per_unit: Some(ppu),
+        ..Default::default()
+    };
+    let given = solve_observations(&s.skel, &s.obs, &s.times, &o).unwrap();
+    assert_eq!(given.scales.pixels_per_unit, ppu);
+    assert_eq!(given.estimate.pixels_per_unit, Some(shot_ppu));
+    assert_eq!(given.smoothing, estimated.smoothing);
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(12))]
 

@@ -16,7 +16,7 @@ use super::scale::{
 use super::shot::{ShotInput, ShotSolution};
 use super::temporal::{
     root_track, shot_noise, smoothed_click, smoothed_noise, smoothed_track_each, smoothed_tracks,
-    solve_shot_with_tracks, Motion, TemporalParams, Tracks, SCALE_XY_GAIN,
+    solve_shot_beside, solve_shot_with_tracks, Motion, TemporalParams, Tracks, SCALE_XY_GAIN,
 };
 use super::{FrameObs, Scales};
 use crate::skeleton::Skeleton;
@@ -350,30 +350,32 @@ fn solve_smoothed(
         margins: options.doubts,
         ..TemporalParams::new(smoothing)
     };
-    let (tracks, scales) = if smoothing > 0.0 && settled {
-        (
-            smoothed_tracks(skeleton, frames, smoothing, params.xy_gain),
-            estimate.scales(options.pixels_per_unit, &options.segment_scales)?,
-        )
-    } else if smoothing > 0.0 {
-        let sm = smoothed(skeleton, frames, smoothing, params.xy_gain);
-        // What the shot says about its scale, robust to the noise (reported even when the user
-        // gave one, which wins).
-        let (ppu, groups) = track_scale(skeleton, frames, &sm, &options.segment_scales);
-        let tracks = sm.tracks;
-        estimate.pixels_per_unit = ppu.or(estimate.pixels_per_unit);
-        let ppu = options.pixels_per_unit.or(estimate.pixels_per_unit)?;
-        for (k, g) in estimate.segments.iter_mut().zip(&groups[1..]) {
-            // Within the noise of the bound, a segment is drawn to scale.
-            *k = segment_factor(g, ppu, 0.02, false);
+    let sm = (smoothing > 0.0 && !settled)
+        .then(|| smoothed(skeleton, frames, smoothing, params.xy_gain));
+    // What the shot says about its scale, robust to the noise (reported even when the user gave
+    // one, which wins): when the options give every scale, measured beside the solve.
+    let measure = || {
+        sm.as_ref()
+            .map(|sm| track_scale(skeleton, frames, sm, &options.segment_scales))
+    };
+    let given = scale_given(skeleton, options);
+    if !given {
+        if let Some((ppu, groups)) = measure() {
+            report_scale(&mut estimate, ppu, &groups, options)?;
         }
-        let scales = estimate.scales(options.pixels_per_unit, &options.segment_scales)?;
-        (tracks, scales)
+    }
+    let scales = if smoothing > 0.0 {
+        estimate.scales(options.pixels_per_unit, &options.segment_scales)?
     } else {
-        (
-            smoothed_tracks(skeleton, frames, smoothing, params.xy_gain),
-            exact_scales,
-        )
+        exact_scales
+    };
+    let own;
+    let tracks = match &sm {
+        Some(sm) => &sm.tracks,
+        None => {
+            own = smoothed_tracks(skeleton, frames, smoothing, params.xy_gain);
+            &own
+        }
     };
     let input = ShotInput {
         skeleton,
@@ -382,13 +384,47 @@ fn solve_smoothed(
         scales: std::slice::from_ref(&scales),
         root: &options.root,
     };
-    let solution = solve_shot_with_tracks(&input, &params, &tracks);
+    let solution = if given {
+        let (solution, measured) = solve_shot_beside(&input, &params, tracks, measure);
+        if let Some((ppu, groups)) = measured {
+            report_scale(&mut estimate, ppu, &groups, options)?;
+        }
+        solution
+    } else {
+        solve_shot_with_tracks(&input, &params, tracks)
+    };
     Some(Solved {
         solution,
         scales,
         estimate,
         smoothing,
     })
+}
+
+/// Whether `options` give the scale of every bone of `skeleton` (the global one and every
+/// segment's factor): the shot's own measure of it is then for the report alone.
+fn scale_given(skeleton: &Skeleton, options: &SolveOptions) -> bool {
+    options.pixels_per_unit.is_some()
+        && (0..skeleton.segments.len())
+            .all(|i| options.segment_scales.get(i).copied().flatten().is_some())
+}
+
+/// `estimate` with the shot's scale of [`track_scale`] (`ppu`, and per group of bones `groups`)
+/// put in: its global scale, and each segment's factor at the scale the solve uses. `None`
+/// without a scale at all.
+fn report_scale(
+    estimate: &mut ScaleEstimate,
+    ppu: Option<f64>,
+    groups: &[GroupScale],
+    options: &SolveOptions,
+) -> Option<()> {
+    estimate.pixels_per_unit = ppu.or(estimate.pixels_per_unit);
+    let ppu = options.pixels_per_unit.or(estimate.pixels_per_unit)?;
+    for (k, g) in estimate.segments.iter_mut().zip(groups.iter().skip(1)) {
+        // Within the noise of the bound, a segment is drawn to scale.
+        *k = segment_factor(g, ppu, 0.02, false);
+    }
+    Some(())
 }
 
 /// The scale (pixels per unit) the smoothed clicks of [`smoothed`] say, robust to the noise: the

@@ -22,7 +22,7 @@
 //! Strength 0 (no noise) is the paper's per-frame answer with the inferred bits
 //! ([`super::solve_frame`]).
 
-use std::sync::OnceLock;
+use std::sync::{Mutex, OnceLock, PoisonError};
 
 use glam::{DMat3, DVec2, DVec3};
 
@@ -443,6 +443,17 @@ pub fn solve_shot_with_tracks(
     params: &TemporalParams,
     tracks: &Tracks,
 ) -> ShotSolution {
+    solve_shot_beside(input, params, tracks, || ()).0
+}
+
+/// [`solve_shot_with_tracks`], with `other` run among the solve's pieces (on a long shot, where a
+/// thread is free: work the solve does not wait for).
+pub(crate) fn solve_shot_beside<U: Send + Sync>(
+    input: &ShotInput,
+    params: &TemporalParams,
+    tracks: &Tracks,
+    other: impl FnOnce() -> U + Send,
+) -> (ShotSolution, U) {
     // The priors read a standing pose when the skeleton's rest pose is not one.
     let standing = upright(input.skeleton);
     let input = &match &standing {
@@ -509,6 +520,7 @@ pub fn solve_shot_with_tracks(
         .chain((0..body.joints.len()).map(Piece::Frame))
         .chain((1..nj).map(Piece::Bone))
         .chain((noise > 0.0).then_some(Piece::Root))
+        .chain([Piece::Beside])
         .collect();
     let index = |piece: Piece| pieces.iter().position(|&q| q == piece);
     // The pieces of the body frames of these joints (those that have one).
@@ -521,7 +533,7 @@ pub fn solve_shot_with_tracks(
     let deps: Vec<Vec<usize>> = pieces
         .iter()
         .map(|&piece| match piece {
-            Piece::Drawing(_) | Piece::Root => Vec::new(),
+            Piece::Drawing(_) | Piece::Root | Piece::Beside => Vec::new(),
             Piece::Group(g) => members[groups[g]]
                 .iter()
                 .chain(feet.iter())
@@ -555,6 +567,7 @@ pub fn solve_shot_with_tracks(
     let hints: Vec<OnceLock<GroupHints>> = groups.iter().map(|_| OnceLock::new()).collect();
     let outs: Vec<OnceLock<BoneOut>> = (0..nj).map(|_| OnceLock::new()).collect();
     let root = OnceLock::new();
+    let (other, beside) = (Mutex::new(Some(other)), OnceLock::new());
     let zeros = vec![0.0; nf];
     let no_hint = vec![None; nf];
     // Two threads when the shot is long enough to pay.
@@ -640,7 +653,14 @@ pub fn solve_shot_with_tracks(
         Piece::Root => {
             let _ = root.set(root_positions(input, params, noise));
         }
+        Piece::Beside => {
+            let task = other.lock().unwrap_or_else(PoisonError::into_inner).take();
+            if let Some(task) = task {
+                let _ = beside.set(task());
+            }
+        }
     });
+    let beside = beside.into_inner().expect("every piece runs");
     let mut outs: Vec<Option<BoneOut>> = outs.into_iter().map(OnceLock::into_inner).collect();
     if noise > 0.0 {
         for &p in &groups {
@@ -770,7 +790,7 @@ pub fn solve_shot_with_tracks(
     };
     let mut sol = finish(input, poses, bits, proposed);
     sol.doubt = doubt;
-    sol
+    (sol, beside)
 }
 
 /// The depths of the members of the sibling group at joint `p`, refined together frame by frame
@@ -1167,7 +1187,8 @@ pub const REST_COS: f64 = 0.5;
 pub const REST_SHARE: f64 = 0.98;
 
 /// A piece of [`solve_shot_with_tracks`]: a bone's drawing (by its end joint), a sibling group's
-/// hints (by its index), a body frame's turns (by its index), a bone's solve, the root's track.
+/// hints (by its index), a body frame's turns (by its index), a bone's solve, the root's track,
+/// the work run beside.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Piece {
     Drawing(usize),
@@ -1175,6 +1196,8 @@ enum Piece {
     Frame(usize),
     Bone(usize),
     Root,
+    /// The work run beside ([`solve_shot_beside`]).
+    Beside,
 }
 
 /// The root's track, smoothed like the bones (its own noise only), in the picture plane.
