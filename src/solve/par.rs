@@ -142,7 +142,7 @@ struct Helper {
 }
 
 std::thread_local! {
-    /// This thread's helper: `None` before it is needed and while a `join` holds it.
+    /// This thread's helper, started on first use: `None` while a `join` holds it.
     static HELPER: std::cell::Cell<Option<Helper>> = std::cell::Cell::new(Some(Helper::start()));
 }
 
@@ -259,25 +259,54 @@ pub(crate) fn map_chunks_beside<T: Send + Sync, U: Send + Sync>(
     }
     let chunks = n.div_ceil(CHUNK);
     let out: Vec<OnceLock<Vec<T>>> = (0..chunks).map(|_| OnceLock::new()).collect();
-    let other = Mutex::new(Some(other));
-    let done = OnceLock::new();
+    let other = Beside::new(other);
     run_graph(&vec![Vec::new(); chunks + 1], true, |t| {
         if t == 0 {
-            let task = other.lock().unwrap_or_else(PoisonError::into_inner).take();
-            if let Some(task) = task {
-                let _ = done.set(task());
-            }
+            other.run();
         } else {
             let c = t - 1;
             let _ = out[c].set(f(c * CHUNK..n.min((c + 1) * CHUNK)));
         }
     });
-    let done = done.into_inner().expect("every task runs");
+    let done = other.into_inner();
     let out = out
         .into_iter()
         .flat_map(|c| c.into_inner().unwrap_or_default())
         .collect();
     (out, done)
+}
+
+/// A task run once as a piece of a graph of pieces run by [`run_graph`] (whose task is `Fn`),
+/// and what it gave.
+pub(crate) struct Beside<F, U> {
+    task: Mutex<Option<F>>,
+    out: OnceLock<U>,
+}
+
+impl<F: FnOnce() -> U, U> Beside<F, U> {
+    pub(crate) fn new(task: F) -> Self {
+        Beside {
+            task: Mutex::new(Some(task)),
+            out: OnceLock::new(),
+        }
+    }
+
+    /// Runs the task, the first time.
+    pub(crate) fn run(&self) {
+        let task = self
+            .task
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .take();
+        if let Some(task) = task {
+            let _ = self.out.set(task());
+        }
+    }
+
+    /// What the task gave. Panics if it has not run.
+    pub(crate) fn into_inner(self) -> U {
+        self.out.into_inner().expect("every piece runs")
+    }
 }
 
 /// The queue, whether or not a panicking worker held it (a panic never leaves it half updated:

@@ -22,14 +22,14 @@
 //! Strength 0 (no noise) is the paper's per-frame answer with the inferred bits
 //! ([`super::solve_frame`]).
 
-use std::sync::{Mutex, OnceLock, PoisonError};
+use std::sync::OnceLock;
 
 use glam::{DMat3, DVec2, DVec3};
 
 use super::depth_fit::fit_depths;
 use super::frame::{bone_depth, clamp_report, pixel_delta_to_plane, solve_frame, Clamp, FramePose};
 use super::infer::{infer, OrderWeights};
-use super::par::{map_chunks_beside, run_graph};
+use super::par::{map_chunks_beside, run_graph, Beside};
 use super::prior::{
     crossing_cost, feet, frame_rotation, hinges, pair_misfit, reading_cos, rest_dir, rest_frames,
     rigid_pair, trunk_bones, trunk_cost, wrong_side_cost, FeetForward, Handedness, Hinge,
@@ -567,7 +567,7 @@ pub(crate) fn solve_shot_beside<U: Send + Sync>(
     let hints: Vec<OnceLock<GroupHints>> = groups.iter().map(|_| OnceLock::new()).collect();
     let outs: Vec<OnceLock<BoneOut>> = (0..nj).map(|_| OnceLock::new()).collect();
     let root = OnceLock::new();
-    let (other, beside) = (Mutex::new(Some(other)), OnceLock::new());
+    let beside = Beside::new(other);
     let zeros = vec![0.0; nf];
     let no_hint = vec![None; nf];
     // Two threads when the shot is long enough to pay.
@@ -653,14 +653,9 @@ pub(crate) fn solve_shot_beside<U: Send + Sync>(
         Piece::Root => {
             let _ = root.set(root_positions(input, params, noise));
         }
-        Piece::Beside => {
-            let task = other.lock().unwrap_or_else(PoisonError::into_inner).take();
-            if let Some(task) = task {
-                let _ = beside.set(task());
-            }
-        }
+        Piece::Beside => beside.run(),
     });
-    let beside = beside.into_inner().expect("every piece runs");
+    let beside = beside.into_inner();
     let mut outs: Vec<Option<BoneOut>> = outs.into_iter().map(OnceLock::into_inner).collect();
     if noise > 0.0 {
         for &p in &groups {
