@@ -199,9 +199,13 @@ pub fn second_difference_power_over(y: &[f64], lag: usize) -> f64 {
     s / m as f64
 }
 
-/// The fourth difference of five samples: annihilates cubics; on white noise of standard
-/// deviation s it has standard deviation s * sqrt(70).
-pub fn fourth_difference(w: &[f64]) -> f64 {
+/// The fourth difference of five samples (numbers, or points: each coordinate's): annihilates
+/// cubics; on white noise of standard deviation s it has standard deviation s * sqrt(70).
+pub fn fourth_difference<T>(w: &[T]) -> T
+where
+    T: Copy + std::ops::Add<Output = T> + std::ops::Sub<Output = T>,
+    f64: std::ops::Mul<T, Output = T>,
+{
     w[0] - 4.0 * w[1] + 6.0 * w[2] - 4.0 * w[3] + w[4]
 }
 

@@ -38,8 +38,8 @@ use super::prior::{
 use super::rigid;
 use super::shot::{finish, ShotInput, ShotSolution};
 use super::smooth::{
-    noise_of_samples, noise_stride, second_difference_power, second_difference_power_over,
-    smooth_pair,
+    fourth_difference, noise_of_samples, noise_stride, second_difference_power,
+    second_difference_power_over, smooth_pair,
 };
 use super::upright::upright;
 use super::Depth;
@@ -168,8 +168,7 @@ pub fn shot_noise(skeleton: &Skeleton, frames: &[super::FrameObs]) -> f64 {
     for &(k, s, e) in &series {
         let at = track(k);
         for w in (s..e - 4).step_by(stride) {
-            let v = &at[w..w + 5];
-            let d = v[0] - 4.0 * v[1] + 6.0 * v[2] - 4.0 * v[3] + v[4];
+            let d = fourth_difference(&at[w..w + 5]);
             samples.push(d.x.abs());
             samples.push(d.y.abs());
         }
