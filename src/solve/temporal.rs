@@ -662,11 +662,15 @@ pub(crate) fn solve_shot_beside<U: Send + Sync>(
         }
     }
     let root = root.into_inner().unwrap_or_default();
-    // The frames `fs` (in order): the bits (the user's, else the solve's, else the rest pose's
-    // side), which of them the program chose, and the pose. Joint by joint over the frames, so
-    // that each bone's solution is read in order.
+    let user = |f: usize, j: usize| frames[f].depth.get(j).copied().flatten();
+    let rests: Vec<Depth> = (0..nj).map(|j| rest_bit(skel, j)).collect();
+    // A frame's bit of bone j: the solve's, else the user's, else the rest pose's side.
+    let bit = |solved: Option<Depth>, given: Option<Depth>, j: usize| {
+        solved.or(given).unwrap_or(rests[j])
+    };
+    // The frames `fs` (in order): the bits, which of them the program chose, and the pose. Joint
+    // by joint over the frames, so that each bone's solution is read in order.
     let assemble = |outs: &[Option<BoneOut>], fs: &[usize]| -> Vec<Assembled> {
-        let user = |f: usize, j: usize| frames[f].depth.get(j).copied().flatten();
         let mut out: Vec<Assembled> = fs
             .iter()
             .map(|&f| {
@@ -678,13 +682,12 @@ pub(crate) fn solve_shot_beside<U: Send + Sync>(
         for (j, o) in outs.iter().enumerate().take(nj) {
             let o = o.as_ref();
             let parent = skel.joints[j].parent;
-            let rest = rest_bit(skel, j);
             // Each bone's clamps are in frame order, at most one a frame.
             let clamps = o.map_or(&[][..], |o| o.clamps.as_slice());
             let mut k = clamps.partition_point(|c| c.0 < fs.first().copied().unwrap_or(0));
             for (&f, (pose, bits, proposed)) in fs.iter().zip(out.iter_mut()) {
                 let given = user(f, j);
-                bits.push(o.and_then(|o| o.bits[f]).or(given).unwrap_or(rest));
+                bits.push(bit(o.and_then(|o| o.bits[f]), given, j));
                 proposed.push(parent.is_some() && given.is_none());
                 if noise <= 0.0 || j == 0 {
                     continue;
@@ -757,16 +760,12 @@ pub(crate) fn solve_shot_beside<U: Send + Sync>(
         let Some(o) = outs[j].as_ref() else {
             continue;
         };
-        let mut below = vec![false; nj];
-        below[j] = true;
-        for k in j + 1..nj {
-            below[k] = skel.joints[k].parent.is_some_and(|p| below[p]);
-        }
+        // Parents come before their children.
+        let carried: Vec<usize> = (j..nj).filter(|&k| skel.is_descendant(k, j)).collect();
         for f in fl.start..fl.end {
-            let given = frames[f].depth.get(j).copied().flatten();
-            bits[f][j] = o.bits[f].or(given).unwrap_or_else(|| rest_bit(skel, j));
+            bits[f][j] = bit(o.bits[f], user(f, j), j);
             let pose = &mut poses[f];
-            for k in (j..nj).filter(|&k| below[k]) {
+            for &k in &carried {
                 let parent = skel.joints[k].parent.unwrap_or(0);
                 let bone = outs[k].as_ref().and_then(|o| o.bone[f]);
                 pose.joints[k] = match (pose.joints[parent], bone) {
