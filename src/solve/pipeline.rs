@@ -7,7 +7,7 @@ use std::sync::OnceLock;
 use glam::DVec2;
 
 use super::holds::{expand, held_runs, merge, merge_times};
-use super::par::run_graph;
+use super::par::{join, run_graph};
 use super::robust::{bone_bound, combine, exactness, triple_candidates_of};
 use super::root::RootPlan;
 use super::scale::{
@@ -206,17 +206,12 @@ fn solve_clicks(
     // The noise estimate needs no scale: on a long shot it is worked out beside them (in vain
     // when the clicks turn out exact).
     let ((estimate, exact_scales, fit), noise) = if user_smoothing.is_none() {
-        let (first, noise) = (OnceLock::new(), OnceLock::new());
-        let parallel = frames.len() * skeleton.len() >= 4000;
-        run_graph(&[vec![], vec![]], parallel, |t| {
-            if t == 0 {
-                let _ = first.set(scales_and_fit());
-            } else {
-                let _ = noise.set(shot_noise(skeleton, clicked));
-            }
-        });
-        let first = first.into_inner().unwrap_or_else(scales_and_fit);
-        (first, noise.into_inner())
+        let noise = || Some(shot_noise(skeleton, clicked));
+        if frames.len() * skeleton.len() >= 4000 {
+            join(scales_and_fit, noise)
+        } else {
+            (scales_and_fit(), noise())
+        }
     } else {
         (scales_and_fit(), None)
     };
