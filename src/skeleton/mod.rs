@@ -279,17 +279,14 @@ impl Skeleton {
         let rest = self.rest_positions();
         let mut out = Vec::new();
         for j in 0..self.joints.len() {
-            let kids: Vec<usize> = self
-                .children(j)
-                .flat_map(|c| {
-                    let through: Vec<usize> = if fixed(c) {
-                        self.children(c).collect()
-                    } else {
-                        vec![c]
-                    };
-                    through
-                })
-                .collect();
+            let mut kids = Vec::new();
+            for c in self.children(j) {
+                if fixed(c) {
+                    kids.extend(self.children(c));
+                } else {
+                    kids.push(c);
+                }
+            }
             for a in 0..kids.len() {
                 for b in a + 1..kids.len() {
                     let t = [j, kids[a], kids[b]];
