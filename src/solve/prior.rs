@@ -317,13 +317,19 @@ pub fn found_hinges(skel: &Skeleton) -> (Vec<(usize, DVec3)>, Option<DVec3>) {
             arms.push((e, skel.bone_length(e) + lower));
         }
     }
-    // One hinge per chain: a knee, else the longest pair of bones (the upper arm and forearm,
-    // not the collar bone and upper arm, nor the forearm and a long hand).
+    // One hinge per chain: a knee, else the pair of bones led by the chain's longest (the upper
+    // arm and forearm, not the collar bone and upper arm, nor the forearm and a long hand),
+    // then the longer pair. A motion capture T-pose has the collar bone, upper arm and forearm
+    // in line, and its collar bone may be longer than its forearm (CMU's: 3.66, 4.87 and 3.36),
+    // so the longer pair alone would take the shoulder for the elbow.
     let related =
         |a: usize, b: usize| a != b && (skel.is_descendant(a, b) || skel.is_descendant(b, a));
+    let key = |e: usize, len: f64| (skel.bone_length(e), len);
     for &(e, len) in &arms {
         let beaten = out.iter().any(|&(k, _)| related(e, k))
-            || arms.iter().any(|&(o, l)| related(e, o) && l > len);
+            || arms
+                .iter()
+                .any(|&(o, l)| related(e, o) && key(o, l) > key(e, len));
         if !beaten {
             out.push((e, forward));
         }
@@ -1360,6 +1366,68 @@ mod tests {
             };
             assert_eq!(named(&skel, &with), named(&cut, &without), "{name}");
         }
+    }
+
+    /// A CMU motion capture skeleton in its T-pose: collar bone, upper arm and forearm in line,
+    /// the collar bone (3.66) longer than the forearm (3.36). The elbow is where the upper arm,
+    /// the chain's longest bone, ends, not the shoulder (the longer pair of bones there).
+    #[test]
+    fn a_t_pose_with_long_collar_bones_has_its_elbows_below_the_upper_arm() {
+        let mut rows = vec![
+            ("hips", None, [0.0, 0.0, 0.0]),
+            ("lowerback", Some("hips"), [0.0, 1.0, 0.0]),
+            ("thorax", Some("lowerback"), [0.0, 4.0, 0.0]),
+            ("neck", Some("thorax"), [0.0, 1.0, 0.0]),
+            ("head", Some("neck"), [0.0, 1.0, 0.0]),
+        ];
+        for (x, [hip, knee, ankle, toes, collar, shoulder, elbow, wrist, hand]) in [
+            (
+                1.0,
+                [
+                    "lfemur",
+                    "ltibia",
+                    "lfoot",
+                    "ltoes",
+                    "lclavicle",
+                    "lhumerus",
+                    "lradius",
+                    "lwrist",
+                    "lhand",
+                ],
+            ),
+            (
+                -1.0,
+                [
+                    "rfemur",
+                    "rtibia",
+                    "rfoot",
+                    "rtoes",
+                    "rclavicle",
+                    "rhumerus",
+                    "rradius",
+                    "rwrist",
+                    "rhand",
+                ],
+            ),
+        ] {
+            rows.extend([
+                (hip, Some("hips"), [x, -0.5, 0.0]),
+                (knee, Some(hip), [0.0, -4.0, 0.0]),
+                (ankle, Some(knee), [0.0, -4.0, 0.0]),
+                (toes, Some(ankle), [0.0, -0.5, 1.2]),
+                (collar, Some("thorax"), [0.0, 0.0, 0.0]),
+                (shoulder, Some(collar), [3.54 * x, 0.9, -0.17]),
+                (elbow, Some(shoulder), [4.87 * x, 0.0, 0.0]),
+                (wrist, Some(elbow), [3.36 * x, 0.0, 0.0]),
+                (hand, Some(wrist), [0.66 * x, 0.0, 0.0]),
+            ]);
+        }
+        let skel = tree(&rows);
+        let (found, front) = found_hinges(&skel);
+        assert!(front.unwrap().z > 0.9);
+        let mut names: Vec<&str> = found.iter().map(|h| skel.name(h.0)).collect();
+        names.sort_unstable();
+        assert_eq!(names, ["lradius", "ltibia", "rradius", "rtibia"]);
     }
 
     /// Found in the human plugin's rest pose (as if it declared none): its knees and elbows,
