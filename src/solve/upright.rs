@@ -185,6 +185,20 @@ fn turns(skel: &Skeleton, aim: &[Option<DVec3>]) -> Vec<DMat3> {
             .copied()
             .min_by(|a, b| a.1.dot(to).abs().total_cmp(&b.1.dot(to).abs()))
             .filter(|p| p.1.dot(to).abs() < 0.9 && p.0.cross(from).length() > 1e-6);
+        // The root: when the line between its hips needs only turning across (a capture
+        // file's pelvis, its lower back leaning back from the hips as a body's does), that turn
+        // alone, if it leaves the trunk's bone within 45 degrees of up. Forcing the lower back
+        // upright would tilt the pelvis, and with it every stiff bone's direction carried by the
+        // pelvis's turn, by that lean (a boxing capture's 25 degrees: its upper body read leaning
+        // back).
+        if j == 0 {
+            if let Some(keep) = hips_across(skel, aim, base) {
+                if (keep * from).dot(to) > std::f64::consts::FRAC_1_SQRT_2 {
+                    turn[j] = keep * base;
+                    continue;
+                }
+            }
+        }
         let fit = match across {
             Some((from2, to2)) => frame(from, from2)
                 .zip(frame(to, to2))
@@ -199,6 +213,19 @@ fn turns(skel: &Skeleton, aim: &[Option<DVec3>]) -> Vec<DMat3> {
         turn[j] = fit * base;
     }
     turn
+}
+
+/// The shortest turn taking the line from the root's right hip to its left one (the root's
+/// bones aimed across, [`aims`]; their offsets as `base` leaves them) across the standing pose.
+fn hips_across(skel: &Skeleton, aim: &[Option<DVec3>], base: DMat3) -> Option<DMat3> {
+    let hip = |dir: DVec3| {
+        skel.rigid_children(0)
+            .into_iter()
+            .find(|&c| aim[c] == Some(dir))
+            .map(|c| base * skel.joints[c].offset)
+    };
+    let line = (hip(LEFT)? - hip(-LEFT)?).try_normalize()?;
+    Some(DMat3::from_quat(DQuat::from_rotation_arc(line, LEFT)))
 }
 
 /// The right-handed frame of `a` and the part of `b` across it (columns). `None` when they are
@@ -282,6 +309,46 @@ mod tests {
                 assert!((dot(&up) - dot(&skel)).abs() < 1e-9);
             }
         }
+    }
+
+    /// A capture file whose pelvis stands as a body's (hips across, below the root, the lower
+    /// back leaning back 25 degrees) and whose spine above it lies along its joints' axes: the
+    /// pelvis keeps its lean and the spine above it stands up.
+    #[test]
+    fn a_pelvis_standing_as_a_bodys_keeps_its_lower_backs_lean() {
+        let mut skel = along_x();
+        let set = |s: &mut Skeleton, n: &str, o: [f64; 3]| {
+            let j = s.index_of(n).unwrap();
+            s.joints[j].offset = DVec3::from(o);
+        };
+        set(&mut skel, "Spine", [0.0, 8.48, -3.95]);
+        set(&mut skel, "LeftUpLeg", [8.1, -3.0, 0.0]);
+        set(&mut skel, "RightUpLeg", [-8.1, -3.0, 0.0]);
+        let up = upright(&skel).expect("a standing pose");
+        let dir = |n: &str| up.joints[up.index_of(n).unwrap()].offset.normalize();
+        let lean = skel.joints[skel.index_of("Spine").unwrap()]
+            .offset
+            .normalize();
+        assert!(dir("Spine").dot(lean) > 0.999, "{}", dir("Spine"));
+        assert!(dir("Spine1").dot(UP) > 0.99, "{}", dir("Spine1"));
+        assert!(
+            dir("LeftUpLeg").dot(
+                skel.joints[skel.index_of("LeftUpLeg").unwrap()]
+                    .offset
+                    .normalize()
+            ) > 0.999
+        );
+        assert!(dir("LeftLeg").dot(-UP) > 0.99);
+        // Lying in the file (z up), the pelvis is stood up whole, as before.
+        let mut lying = skel.clone();
+        for n in ["Spine", "LeftUpLeg", "RightUpLeg"] {
+            let j = lying.index_of(n).unwrap();
+            let o = lying.joints[j].offset;
+            lying.joints[j].offset = DVec3::new(o.x, -o.z, o.y);
+        }
+        let up = upright(&lying).expect("a standing pose");
+        let dir = |n: &str| up.joints[up.index_of(n).unwrap()].offset.normalize();
+        assert!(dir("Spine").dot(UP) > 0.99, "{}", dir("Spine"));
     }
 
     #[test]
