@@ -46,6 +46,10 @@ pub struct Hinge {
     /// thigh twists (a hip turns some 45 degrees; [`KNEE_WEDGE`]). `None` for an elbow: a
     /// shoulder twists the upper arm too far for a wedge to say anything.
     pub wedge: Option<f64>,
+    /// For a knee: how far (sine) its rest pose already folds the lower bone across the side,
+    /// which the wedge leaves free (a capture rig's thigh angled in from the hip to the knee
+    /// above a shin that hangs straight down).
+    pub rest_across: f64,
     /// For an elbow (any hinge but a knee): the cosine of the deepest fold it makes freely,
     /// negated ([`ELBOW_FOLD_FREE`]); a reading folding the lower bone further back along the
     /// upper one costs ([`fold_costs`]). `None` for a knee: a crouch folds it almost flat.
@@ -161,7 +165,18 @@ pub fn hinges(skel: &Skeleton) -> Vec<Hinge> {
         });
         let knee = front.is_some_and(|f| f.dot(side) < 0.0);
         for c in skel.children(j).filter(|&c| skel.bone_length(c) > 0.0) {
+            let (u, l) = (
+                skel.joints[j].offset.normalize(),
+                skel.joints[c].offset.normalize(),
+            );
+            let (cu, cs) = (u.dot(l), side.normalize().dot(l));
+            let rest_across = if knee {
+                (1.0 - cu * cu - cs * cs).max(0.0).sqrt()
+            } else {
+                0.0
+            };
             out.push(Hinge {
+                rest_across,
                 outward,
                 wedge: knee.then_some(KNEE_WEDGE),
                 fold_free: (!knee).then_some(ELBOW_FOLD_FREE),
@@ -587,8 +602,9 @@ pub const HINGE_MARGIN: f64 = 0.15;
 /// ([`HingeTurn::swing_cos`]; it widens a knee's wedge, [`WEDGE_SWING`]), at the prior gain
 /// `gain` ([`crate::solve::temporal::prior_gain`]), before the bone's squared length: a fold to
 /// the wrong side beyond [`HINGE_MARGIN`]; for a knee, a fold out of its wedge
-/// ([`Hinge::wedge`]: the fold's part across the side beyond the wedge's tangent times its part
-/// along it, and [`WEDGE_MARGIN`], squared, times [`WEDGE_WEIGHT`]); for an elbow, a fold deeper
+/// ([`Hinge::wedge`]: the fold's part across the side, less the rest pose's own
+/// ([`Hinge::rest_across`]), beyond the wedge's tangent times its part along it, and
+/// [`WEDGE_MARGIN`], squared, times [`WEDGE_WEIGHT`]); for an elbow, a fold deeper
 /// than [`Hinge::fold_free`] (the cosine's excess, squared, times [`FOLD_WEIGHT`], at a gain of
 /// at least [`FOLD_GAIN_FLOOR`]).
 pub fn fold_costs(
@@ -620,7 +636,7 @@ pub fn fold_costs(
         let cs = dots(side.normalize_or_zero());
         for k in 0..2 {
             let across = (1.0 - cu[k] * cu[k] - cs[k] * cs[k]).max(0.0).sqrt();
-            out[k] += wedge_cost(across, cs[k], tan);
+            out[k] += wedge_cost((across - hinge.rest_across).max(0.0), cs[k], tan);
         }
     }
     let mut out = out.map(|c| gain * c);
@@ -1034,6 +1050,43 @@ mod tests {
         let e_side = hinge_side(&skel, elbow, rot, down);
         let costs = fold_costs(elbow, q, 0.05, down, e_side, 1.0, 1.0);
         assert!(costs[0] == 0.0 || costs[1] == 0.0, "{costs:?}");
+    }
+
+    /// A capture rig's thigh angled in from the hip to the knee above a shin hanging straight
+    /// down (a walk of 20 fps held out: 7 degrees): its knee's rest pose folds across the side,
+    /// and a leg standing so pays nothing for leaving the wedge, where the same fold of a rig
+    /// with a straight rest leg pays.
+    #[test]
+    fn a_knee_folded_aside_at_rest_stands_so_for_free() {
+        let mut skel = load_skeleton("human").unwrap();
+        let k = skel.index_of("LeftKnee").unwrap();
+        let knee_of = |s: &Skeleton| hinges(s).into_iter().find(|h| h.joint == k).unwrap();
+        let straight = knee_of(&skel);
+        assert!(straight.rest_across < 1e-6, "{}", straight.rest_across);
+        let tilt = DMat3::from_rotation_z(10f64.to_radians());
+        skel.joints[k].offset = tilt * skel.joints[k].offset;
+        let bent = knee_of(&skel);
+        let sin = 10f64.to_radians().sin();
+        assert!(
+            (bent.rest_across - sin).abs() < 0.02,
+            "{}",
+            bent.rest_across
+        );
+        // Standing as at rest: the thigh tilted, the shin drawn down its own line, in the
+        // picture plane.
+        let thigh = skel.joints[k].offset.normalize();
+        let shin = skel.joints[bent.lower].offset;
+        let (q, a) = (shin.truncate(), shin.z.abs());
+        let costs = |h: &Hinge| {
+            let side = hinge_side(&skel, h, DMat3::IDENTITY, thigh);
+            fold_costs(h, q, a, thigh, side, 1.0, 1.0)
+        };
+        assert!(
+            costs(&straight).iter().all(|&c| c > 0.0),
+            "{:?}",
+            costs(&straight)
+        );
+        assert!(costs(&bent).contains(&0.0), "{:?}", costs(&bent));
     }
 
     #[test]
