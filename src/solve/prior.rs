@@ -1053,7 +1053,7 @@ mod tests {
     }
 
     /// A capture rig's thigh angled in from the hip to the knee above a shin hanging straight
-    /// down (a walk of 20 fps held out: 7 degrees): its knee's rest pose folds across the side,
+    /// down (a walk of 20 fps held out: 9 degrees): its knee's rest pose folds across the side,
     /// and a leg standing so pays nothing for leaving the wedge, where the same fold of a rig
     /// with a straight rest leg pays.
     #[test]
