@@ -165,13 +165,12 @@ pub fn hinges(skel: &Skeleton) -> Vec<Hinge> {
         });
         let knee = front.is_some_and(|f| f.dot(side) < 0.0);
         for c in skel.children(j).filter(|&c| skel.bone_length(c) > 0.0) {
-            let (u, l) = (
-                skel.joints[j].offset.normalize(),
-                skel.joints[c].offset.normalize(),
-            );
-            let (cu, cs) = (u.dot(l), side.normalize().dot(l));
             let rest_across = if knee {
-                (1.0 - cu * cu - cs * cs).max(0.0).sqrt()
+                let (u, l) = (
+                    skel.joints[j].offset.normalize(),
+                    skel.joints[c].offset.normalize(),
+                );
+                fold_across(u.dot(l), side.normalize().dot(l))
             } else {
                 0.0
             };
@@ -635,7 +634,7 @@ pub fn fold_costs(
         let tan = tan * (1.0 + WEDGE_SWING * (1.0 - swing).max(0.0));
         let cs = dots(side.normalize_or_zero());
         for k in 0..2 {
-            let across = (1.0 - cu[k] * cu[k] - cs[k] * cs[k]).max(0.0).sqrt();
+            let across = fold_across(cu[k], cs[k]);
             out[k] += wedge_cost((across - hinge.rest_across).max(0.0), cs[k], tan);
         }
     }
@@ -691,6 +690,13 @@ pub const WEDGE_SWING: f64 = 0.5;
 pub const WEDGE_WEIGHT: f64 = 10.0;
 /// How far (sine) a knee may fold beyond its wedge for free.
 pub const WEDGE_MARGIN: f64 = 0.1;
+
+/// How far (sine) a lower bone folds across its hinge's side, from its cosines with the upper
+/// bone `cu` and with the side `cs` (a unit side across the upper bone): what the two leave of
+/// a unit vector.
+fn fold_across(cu: f64, cs: f64) -> f64 {
+    (1.0 - cu * cu - cs * cs).max(0.0).sqrt()
+}
 
 /// What a fold whose parts across and along a knee's side are `across`, `along` (sines) costs
 /// for leaving the wedge of tangent `tan` ([`fold_costs`]).
