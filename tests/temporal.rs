@@ -842,6 +842,52 @@ fn a_forearm_held_forward_while_the_arm_rises_stays_in_front() {
     }
 }
 
+/// A runner's arm: the left upper arm swung far behind the body (50 to 70 degrees from hanging,
+/// never forward), the forearm folded 90 degrees forward from it, seen from the front and from
+/// behind at 1 px with the first frame's bits. The upper arm's prior that arms point in front of
+/// the body says the mirror image all through; the user's bit says this arm is behind. Before
+/// the bit was read so (and before a flip after the first frame paid what it pays elsewhere),
+/// the upper arm was read in front from the second frame on.
+#[test]
+fn an_arm_given_far_behind_the_body_stays_behind() {
+    use glam::DMat3;
+    let n = 72;
+    let skel = celcap::skeleton::registry::load_skeleton("human").unwrap();
+    let (s, e) = (
+        skel.index_of("LeftShoulder").unwrap(),
+        skel.index_of("LeftElbow").unwrap(),
+    );
+    let rest = skel.rest_positions();
+    let hang = DMat3::from_rotation_z(-90f64.to_radians());
+    let worlds: Vec<Vec<DVec3>> = (0..n)
+        .map(|f| {
+            let back = (60.0 + 10.0 * (f as f64 * std::f64::consts::TAU / 24.0).sin()).to_radians();
+            let upper = DMat3::from_rotation_x(back) * hang;
+            let fore = DMat3::from_rotation_x(back - 90f64.to_radians()) * hang;
+            let mut w = rest.clone();
+            let elbow = rest[s] + upper * (rest[e] - rest[s]);
+            w[e] = elbow;
+            for j in (0..skel.len()).filter(|&j| skel.is_descendant(j, e) && j != e) {
+                w[j] = elbow + fore * (rest[j] - rest[e]);
+            }
+            w
+        })
+        .collect();
+    for w in &worlds {
+        assert!((w[e] - w[s]).normalize().z < -0.7);
+    }
+    for yaw in [0.0, 180.0] {
+        for seed in 1..=3 {
+            let (truth, solved) =
+                solve_from_first_bits(&skel, &worlds, &human_view(yaw), 1.0, seed);
+            let wrong = (0..n)
+                .filter(|&f| Some(solved.solution.bits[f][e]) != truth[f][e])
+                .count();
+            assert!(wrong <= 2, "yaw {yaw}, seed {seed}: {wrong} frames wrong");
+        }
+    }
+}
+
 /// Jumping jacks seen from the side: the left arm, straight, swung out sideways from hanging to
 /// overhead and back twice (toward the camera from one side, away from it from the other), at
 /// 1 px with the first frame's bits (and with exact clicks). Hanging, the forearm is in the

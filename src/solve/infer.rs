@@ -13,6 +13,14 @@
 //! mirrored continuation have the same squared acceleration, so it prefers crossings at every
 //! near touch (measured: 58 mm against 35 mm with jerk on the accuracy benchmark, exact clicks,
 //! first-frame bits).
+//!
+//! At an end of a run whose bit is the user's, the depth is taken as held for two frames beyond
+//! it (the differences that reach past the end are counted with those frames at the end's
+//! depth): a flip between the first two frames then pays what it pays anywhere else. Without
+//! them a step there met one third difference instead of three, a sixth of the cost, and the
+//! priors could undo a first frame's bits for the price of one jump. An end the user left open
+//! stays free (nothing is known of the motion beyond it; held, it would prefer a touch to a
+//! crossing in the last frames).
 
 use super::Depth;
 
@@ -59,6 +67,8 @@ impl OrderWeights {
 /// component, the parent joint's depth relative to the root), the cost is shared between the
 /// depths' own differences (weight `own`) and those of their end joints (`base + z`, weight
 /// `1 - own`). A state holds the last three signs.
+///
+/// A run's end whose bit is the user's is counted as held ([`Edges`]).
 ///
 /// With `want_margins`, also per frame how sure the choice is: the cost of the cheapest course
 /// with the other sign at that frame less that of the chosen course (min-marginals: the other
@@ -136,6 +146,18 @@ pub fn infer(
     if n == 0 {
         return (Vec::new(), None);
     }
+    let edges = Edges {
+        z,
+        base,
+        dim,
+        own_w,
+        joint_w,
+        wts,
+        held: [
+            fixed.first().copied().flatten().is_some(),
+            fixed.get(n - 1).copied().flatten().is_some(),
+        ],
+    };
     if n <= 3 {
         let mut best = (f64::INFINITY, 0usize);
         // Per frame and sign, the cheapest course with that sign there.
@@ -143,6 +165,9 @@ pub fn infer(
         for m in 0..(1usize << n) {
             let s: Vec<usize> = (0..n).map(|i| (m >> i) & 1).collect();
             let mut c = 0.0;
+            if n == 3 {
+                c += edges.start([0, 1, 2], m) + edges.end([2, 1, 0], reversed(m));
+            }
             for f in 0..n {
                 c += un(f, s[f]) + term(f, &s[..=f]);
             }
@@ -169,6 +194,7 @@ pub fn infer(
     for (m, c) in cost.iter_mut().enumerate() {
         let s = [m & 1, (m >> 1) & 1, (m >> 2) & 1];
         *c = un(0, s[0]) + un(1, s[1]) + un(2, s[2]) + term(1, &s[..2]) + term(2, &s);
+        *c += edges.start([0, 1, 2], m);
     }
     let mut back: Vec<[u8; 8]> = vec![[0; 8]; n];
     let no_base;
@@ -202,6 +228,11 @@ pub fn infer(
         3 => dp.run::<3>(3, &mut cost, &mut back, rec.as_mut()),
         _ => dp.run::<0>(dim, &mut cost, &mut back, rec.as_mut()),
     }
+    // The last state's signs are of frames n-3, n-2, n-1: read from the last one back.
+    let end: [f64; 8] = std::array::from_fn(|m| edges.end([n - 1, n - 2, n - 3], reversed(m)));
+    for (c, e) in cost.iter_mut().zip(&end) {
+        *c += e;
+    }
     let mut m = (0..8)
         .min_by(|&a, &b| cost[a].total_cmp(&cost[b]))
         .unwrap_or(0);
@@ -214,8 +245,75 @@ pub fn infer(
     out[2] = DEPTHS[(m >> 2) & 1];
     out[1] = DEPTHS[(m >> 1) & 1];
     out[0] = DEPTHS[m & 1];
-    let margins = rec.map(|r| r.margins(&out));
+    let margins = rec.map(|r| r.margins(&out, end));
     (out, margins)
+}
+
+/// Three signs in the other order (bit 0 to bit 2).
+fn reversed(m: usize) -> usize {
+    (m >> 2) & 1 | (m & 2) | (m & 1) << 2
+}
+
+/// The differences of [`infer`]'s cost that reach past an end of the run, with the depth held
+/// for two frames beyond it (the vectors and weights as `infer`'s).
+struct Edges<'a> {
+    z: &'a [f64],
+    base: Option<&'a [f64]>,
+    dim: usize,
+    own_w: f64,
+    joint_w: f64,
+    wts: OrderWeights,
+    /// Whether the first / last frame's bit is the user's: only then is its end held.
+    held: [bool; 2],
+}
+
+impl Edges<'_> {
+    fn start(&self, frames: [usize; 3], m: usize) -> f64 {
+        if self.held[0] {
+            self.cost(frames, m)
+        } else {
+            0.0
+        }
+    }
+
+    fn end(&self, frames: [usize; 3], m: usize) -> f64 {
+        if self.held[1] {
+            self.cost(frames, m)
+        } else {
+            0.0
+        }
+    }
+
+    /// `frames`: the run's three frames from the edge inward, their signs in `m` (bit k:
+    /// `frames[k]`). With e the depths from the edge and the two frames beyond it at e_0, the
+    /// third differences reaching past it are e_1 - e_0 and 2 e_0 - 3 e_1 + e_2, the second
+    /// e_1 - e_0 (the first: 0).
+    fn cost(&self, frames: [usize; 3], m: usize) -> f64 {
+        const JERK: [[f64; 3]; 2] = [[-1.0, 1.0, 0.0], [2.0, -3.0, 1.0]];
+        const ACC: [f64; 3] = [-1.0, 1.0, 0.0];
+        let mut c = 0.0;
+        for d in 0..self.dim {
+            let at = |k: usize| frames[k] * self.dim + d;
+            let zz: [f64; 3] = std::array::from_fn(|k| {
+                let v = self.z[at(k)];
+                if (m >> k) & 1 == 0 {
+                    v
+                } else {
+                    -v
+                }
+            });
+            let bb: [f64; 3] = std::array::from_fn(|k| self.base.map_or(0.0, |b| b[at(k)]));
+            let mut add = |w: f64, co: &[f64; 3]| {
+                let a: f64 = co.iter().zip(&zz).map(|(c, v)| c * v).sum();
+                let ab: f64 = co.iter().zip(&bb).map(|(c, v)| c * v).sum();
+                c += w * (self.own_w * a * a + self.joint_w * (a + ab) * (a + ab));
+            };
+            add(self.wts.jerk, &JERK[0]);
+            add(self.wts.jerk, &JERK[1]);
+            add(self.wts.acc, &ACC);
+        }
+        c
+    }
 }
 
 /// What the forward pass of [`infer`] leaves for the margins: per frame f (from 2)
@@ -229,9 +327,10 @@ struct Record {
 impl Record {
     /// Per frame, the cheapest course with the other sign there less the cheapest with the
     /// chosen one: the forward costs plus the costs to go (the steps run backward).
-    fn margins(&self, chosen: &[Depth]) -> Vec<f64> {
+    fn margins(&self, chosen: &[Depth], end: [f64; 8]) -> Vec<f64> {
         let n = self.cost.len();
-        let mut togo = [0.0; 8];
+        // The cost to go from the last frame: the run's held end.
+        let mut togo = end;
         // Per frame and sign, the cheapest whole course with that sign there.
         let mut best = vec![[f64::INFINITY; 2]; n];
         for f in (2..n).rev() {
@@ -392,10 +491,11 @@ mod tests {
 
     proptest! {
         /// A smooth depth course (a parabola) through the image plane, anchored by the first
-        /// frame's bit only, comes back with every sign right.
+        /// frame's bit only, comes back with every sign right (from four frames: in three, the
+        /// start held still can outweigh the rest of a fast course).
         #[test]
         fn smooth_crossings_are_followed_from_one_bit(
-            n in 3usize..60, z0 in 0.2f64..1.0, v in -0.2f64..0.2, acc in -0.02f64..0.02,
+            n in 4usize..60, z0 in 0.2f64..1.0, v in -0.2f64..0.2, acc in -0.02f64..0.02,
             near in any::<bool>(),
         ) {
             let mut z = truth(n, z0, v, acc);
@@ -464,12 +564,22 @@ mod tests {
             (w.acc, &[1.0, -2.0, 1.0]),
             (w.jerk, &[-1.0, 3.0, -3.0, 1.0]),
         ];
+        // The run with two frames held beyond each end whose bit is the user's (from 3 frames).
+        let mut frames: Vec<usize> = (0..n).collect();
+        if n >= 3 {
+            if fixed[0].is_some() {
+                frames.splice(0..0, [0, 0]);
+            }
+            if fixed[n - 1].is_some() {
+                frames.extend([n - 1, n - 1]);
+            }
+        }
         for (wt, co) in orders {
-            for first in 0..(n + 1).saturating_sub(co.len()) {
+            for first in 0..(frames.len() + 1).saturating_sub(co.len()) {
                 for d in 0..dim {
                     let (mut a, mut ab) = (0.0, 0.0);
                     for (i, k) in co.iter().enumerate() {
-                        let f = first + i;
+                        let f = frames[first + i];
                         let sign = if s[f] == 0 { 1.0 } else { -1.0 };
                         a += k * sign * z[f * dim + d];
                         ab += k * base.map_or(0.0, |b| b[f * dim + d]);
@@ -525,6 +635,24 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn a_first_frames_bit_is_not_undone_by_a_jump_after_it() {
+        // A bone held far out of the plane on the user's side, a prior against that side on
+        // every frame: in all (6.0) less than a jump of 1.8 through the plane anywhere (6 x 1.8^2
+        // = 19.4), more than a jump after a free first frame (1.8^2 = 3.2).
+        let z = vec![0.9; 20];
+        let mut fixed = vec![None; 20];
+        fixed[0] = Some(Depth::Far);
+        let prior = vec![[0.0, 0.3]; 20];
+        let (signs, _) = infer(&z, 1, None, 1.0, OrderWeights::JERK, &fixed, &prior, false);
+        assert!(signs.iter().all(|&s| s == Depth::Far), "{signs:?}");
+        // The same at the run's end.
+        let mut fixed = vec![None; 20];
+        fixed[19] = Some(Depth::Far);
+        let (signs, _) = infer(&z, 1, None, 1.0, OrderWeights::JERK, &fixed, &prior, false);
+        assert!(signs.iter().all(|&s| s == Depth::Far), "{signs:?}");
     }
 
     #[test]

@@ -1150,6 +1150,15 @@ pub const FRONT_WEIGHT: f64 = 1.0;
 /// hands behind the back or the head.
 pub const FRONT_MARGIN: f64 = 0.3;
 
+/// How much more behind the body (in [`wrong_side_cost`]: the squared cosine past
+/// [`FRONT_MARGIN`]) than the other reading a user's bit may put an upper arm or a forearm before
+/// the bone's behind-the-body prior is left off for its run: some 0.2 of cosine past the margin.
+/// Measured (ten seeds, first-frame bits, 1 px): the table's motions unchanged (34.59 mm; no
+/// first frame has an arm so far back); a held-out run whose right arm swings 66 degrees back,
+/// given so in the first frame and read in front from the second on: 60.2 to 47.9 mm (exact
+/// clicks 31.9 to 20.7). Thresholds of 0.01 to 0.17: the same.
+pub const BEHIND_AS_TOLD: f64 = 0.04;
+
 /// Weight of the prior that a stiff bone stays near its rest direction in the body's frame
 /// (the squared shortfall of the cosine below [`REST_COS`]), as [`super::prior::HINGE_WEIGHT`].
 /// With the limb and trunk priors (16 December, ten seeds, first-frame bits): 1 px 0.1 43.2 mm,
@@ -1318,13 +1327,13 @@ fn solve_bone(
             }
         }
         if let Some((fw, rots)) = priors.front {
+            // The behind-the-body costs, unweighted, kept apart until the user's bits are read.
+            let mut behind = vec![[0.0; 2]; if priors.behind { len } else { 0 }];
             for (k, pr) in prior.iter_mut().enumerate() {
                 let Some(rot) = rots[s + k] else { continue };
                 let cf = reading_cos(plane[k], depth_abs[k], rot * fw);
-                if priors.behind {
-                    for (p, c) in pr.iter_mut().zip(cf) {
-                        *p += priors.gain * FRONT_WEIGHT * r * r * wrong_side_cost(c, FRONT_MARGIN);
-                    }
+                if let Some(b) = behind.get_mut(k) {
+                    *b = cf.map(|c| wrong_side_cost(c, FRONT_MARGIN));
                 }
                 // Across the body, on the same turn and forward cosine.
                 if let Some(ow) = &priors.outward {
@@ -1332,6 +1341,18 @@ fn solve_bone(
                     for side in 0..2 {
                         pr[side] += priors.gain * r * r * crossing_cost(ow, c[side], cf[side]);
                     }
+                }
+            }
+            // Where the user put the bone well behind the body, this body's arm goes there: the
+            // prior is off for the run.
+            let told = fixed.iter().zip(&behind).any(|(b, c)| {
+                b.is_some_and(|b| c[b as usize] - c[1 - b as usize] > BEHIND_AS_TOLD)
+            });
+            if !told {
+                let w = priors.gain * FRONT_WEIGHT * r * r;
+                for (p, c) in prior.iter_mut().zip(&behind) {
+                    p[0] += w * c[0];
+                    p[1] += w * c[1];
                 }
             }
         }
