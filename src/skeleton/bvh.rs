@@ -95,8 +95,34 @@ fn hierarchy_line(line: &str) -> Result<(), String> {
     }
 }
 
+/// `src` with every End Site written so: some exporters name them (`End l_toes_End`), which
+/// bvh_anim does not read. Each line keeps its place (and the errors their line numbers).
+fn end_sites_named(src: &str) -> std::borrow::Cow<'_, str> {
+    let named = |line: &str| {
+        let mut toks = line.split_whitespace();
+        toks.next() == Some("End") && toks.next().is_some_and(|t| t != "Site")
+    };
+    if !src.lines().any(named) {
+        return std::borrow::Cow::Borrowed(src);
+    }
+    let mut out = String::with_capacity(src.len());
+    for line in src.split_inclusive('\n') {
+        let body = line.trim_end_matches(['\r', '\n']);
+        if named(body) {
+            let indent = &body[..body.len() - body.trim_start().len()];
+            out.push_str(indent);
+            out.push_str("End Site");
+            out.push_str(&line[body.len()..]);
+        } else {
+            out.push_str(line);
+        }
+    }
+    std::borrow::Cow::Owned(out)
+}
+
 /// Reads a BVH file from text. `id` names the skeleton (usually the file stem).
 pub fn parse(src: &str, id: &str) -> Result<BvhData, InputError> {
+    let src = &*end_sites_named(src);
     if !src.trim_start().starts_with("HIERARCHY") {
         return Err(
             InputError::new("not a BVH file: it must start with HIERARCHY").at(Some(1), None),
@@ -450,6 +476,22 @@ Frame Time: 0.04
         // A motion in which nothing turns says nothing of the rig.
         assert!(names(&pelvis(&[rest, rest])).is_empty());
         assert!(names(&pelvis(&[rest])).is_empty());
+    }
+
+    /// Some exporters name their End Sites (`End l_toes_End`): read as End Sites, CRLF line
+    /// endings and all; an error further down still names its own line.
+    #[test]
+    fn named_end_sites_are_end_sites() {
+        let named = TINY
+            .replace("End Site", "End Zero_End")
+            .replace('\n', "\r\n");
+        let d = parse(&named, "tiny").unwrap();
+        let want = parse(TINY, "tiny").unwrap();
+        assert_eq!(d.skeleton.len(), want.skeleton.len());
+        assert_eq!(d.world_positions(1), want.world_positions(1));
+        let bad = named.replace("\t\t\t\tOFFSET 0 1 0", "\t\t\t\tOFFSET 0 1");
+        let e = parse(&bad, "tiny").unwrap_err();
+        assert!(e.to_string().contains("line 16"), "{e}");
     }
 
     #[test]
