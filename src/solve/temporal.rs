@@ -1153,9 +1153,9 @@ pub const FRONT_MARGIN: f64 = 0.3;
 /// How much more behind the body (in [`wrong_side_cost`]: the squared cosine past
 /// [`FRONT_MARGIN`]) than the other reading a user's bit may put an upper arm or a forearm before
 /// the bone's behind-the-body prior is left off for its run: some 0.2 of cosine past the margin.
-/// Measured (ten seeds, first-frame bits, 1 px): the table's motions unchanged (34.59 mm; no
-/// first frame has an arm so far back); a held-out run whose right arm swings 66 degrees back,
-/// given so in the first frame and read in front from the second on: 60.2 to 47.9 mm (exact
+/// Measured (first-frame bits, 1 px): the benchmark's motions unchanged (ten seeds; no first
+/// frame has an arm so far back); a held-out run whose right arm swings 66 degrees back, given
+/// so in the first frame and read in front from the second on: 60.2 to 47.9 mm (two seeds; exact
 /// clicks 31.9 to 20.7). Thresholds of 0.01 to 0.17: the same.
 pub const BEHIND_AS_TOLD: f64 = 0.04;
 
