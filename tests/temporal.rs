@@ -792,6 +792,24 @@ fn a_mirrored_figure_gets_the_mirrored_answer() {
     }
 }
 
+/// The rest pose `rest` of `skel` with one arm posed: the upper arm (from the shoulder `s` to the
+/// elbow `e`) turned by `upper` from its rest direction, every joint below the elbow by `fore`.
+fn arm_posed(
+    skel: &Skeleton,
+    rest: &[DVec3],
+    (s, e): (usize, usize),
+    upper: glam::DMat3,
+    fore: glam::DMat3,
+) -> Vec<DVec3> {
+    let mut w = rest.to_vec();
+    let elbow = rest[s] + upper * (rest[e] - rest[s]);
+    w[e] = elbow;
+    for j in (0..skel.len()).filter(|&j| skel.is_descendant(j, e) && j != e) {
+        w[j] = elbow + fore * (rest[j] - rest[e]);
+    }
+    w
+}
+
 /// A forearm held forward (the elbow bent square) while the arm is raised sideways from
 /// hanging, seen from a little off the front and the back at 1 px with the first frame's bits:
 /// the forearm stays in front of the body all through. The elbow's hinge alone, carried without
@@ -815,13 +833,7 @@ fn a_forearm_held_forward_while_the_arm_rises_stays_in_front() {
         .map(|f| {
             let t = ((f as f64 - 10.0) / 40.0).clamp(0.0, 1.0);
             let upper = DMat3::from_rotation_z(-100f64.to_radians() * t) * hang;
-            let mut w = rest.clone();
-            let elbow = rest[s] + upper * (rest[e] - rest[s]);
-            w[e] = elbow;
-            for j in (0..skel.len()).filter(|&j| skel.is_descendant(j, e) && j != e) {
-                w[j] = elbow + upper * bent * (rest[j] - rest[e]);
-            }
-            w
+            arm_posed(&skel, &rest, (s, e), upper, upper * bent)
         })
         .collect();
     for w in &worlds {
@@ -864,13 +876,7 @@ fn an_arm_given_far_behind_the_body_stays_behind() {
             let back = (60.0 + 10.0 * (f as f64 * std::f64::consts::TAU / 24.0).sin()).to_radians();
             let upper = DMat3::from_rotation_x(back) * hang;
             let fore = DMat3::from_rotation_x(back - 90f64.to_radians()) * hang;
-            let mut w = rest.clone();
-            let elbow = rest[s] + upper * (rest[e] - rest[s]);
-            w[e] = elbow;
-            for j in (0..skel.len()).filter(|&j| skel.is_descendant(j, e) && j != e) {
-                w[j] = elbow + fore * (rest[j] - rest[e]);
-            }
-            w
+            arm_posed(&skel, &rest, (s, e), upper, fore)
         })
         .collect();
     for w in &worlds {

@@ -269,29 +269,24 @@ struct Edges<'a> {
 
 impl Edges<'_> {
     fn start(&self, frames: [usize; 3], m: usize) -> f64 {
-        if self.held[0] {
-            self.cost(frames, m)
-        } else {
-            0.0
-        }
+        self.cost(0, frames, m)
     }
 
     fn end(&self, frames: [usize; 3], m: usize) -> f64 {
-        if self.held[1] {
-            self.cost(frames, m)
-        } else {
-            0.0
-        }
+        self.cost(1, frames, m)
     }
 
-    /// `frames`: the run's three frames from the edge inward, their signs in `m` (bit k:
-    /// `frames[k]`). With e the depths from the edge and the two frames beyond it at e_0, the
-    /// third differences reaching past it are e_1 - e_0 and 2 e_0 - 3 e_1 + e_2, the second
-    /// e_1 - e_0 (the first: 0).
-    fn cost(&self, frames: [usize; 3], m: usize) -> f64 {
+    /// At the run's start (`end` 0) or end (1), 0 unless it is held. `frames`: the run's three
+    /// frames from the edge inward, their signs in `m` (bit k: `frames[k]`). With e the depths
+    /// from the edge and the two frames beyond it at e_0, the third differences reaching past it
+    /// are e_1 - e_0 and 2 e_0 - 3 e_1 + e_2, the second e_1 - e_0 (the first: 0).
+    fn cost(&self, end: usize, frames: [usize; 3], m: usize) -> f64 {
         const JERK: [[f64; 3]; 2] = [[-1.0, 1.0, 0.0], [2.0, -3.0, 1.0]];
         const ACC: [f64; 3] = [-1.0, 1.0, 0.0];
         let mut c = 0.0;
+        if !self.held[end] {
+            return c;
+        }
         for d in 0..self.dim {
             let at = |k: usize| frames[k] * self.dim + d;
             let zz: [f64; 3] = std::array::from_fn(|k| {
