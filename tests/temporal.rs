@@ -743,6 +743,39 @@ fn a_pelvis_turning_round_through_the_picture_plane_is_followed() {
     assert!(misses.is_empty(), "(yaw, seed, wrong bits): {misses:?}");
 }
 
+/// The same turn on zombie's skeleton with its hips and spine hung from joints a hair's breadth
+/// off the root (0.05 % of the figure's span, as some exporters write them: `OFFSET 0.1 0 0`
+/// on a figure of 190): such a joint is a point, and the pelvis is the bones below the three
+/// (taken as zero-length bones are, its turn is followed; as bones of their own, all three
+/// pointing one way, the pelvis had no frame at all).
+#[test]
+fn a_pelvis_on_joints_a_hair_off_the_root_is_still_the_pelvis() {
+    let src = std::fs::read_to_string(format!(
+        "{}/tests/data/zombie.bvh",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let zombie = bvh::parse(&src, "zombie").unwrap().skeleton;
+    let hair = DVec3::new(0.0005 * zombie.rest_span(), 0.0, 0.0);
+    let mut tree: Vec<(String, Option<String>, DVec3)> = Vec::new();
+    for j in &zombie.joints {
+        let parent = j.parent.map(|p| zombie.joints[p].name.clone());
+        if j.parent == Some(0) {
+            let at = format!("{}_at", j.name);
+            tree.push((at.clone(), parent, hair));
+            tree.push((j.name.clone(), Some(at), j.offset));
+        } else {
+            tree.push((j.name.clone(), parent, j.offset));
+        }
+    }
+    let skel = Skeleton::from_tree("zombie_hair", &tree).unwrap();
+    assert!(skel.is_point(skel.index_of("Spine_at").unwrap()));
+    let mut worlds = turning_round(&skel.rest_positions(), 72, glam::DMat3::from_rotation_z);
+    celcap::synth::stand_upright(&skel, &mut worlds);
+    let misses = pelvis_read_mirrored(&skel, &worlds, &["Spine", "LeftUpLeg", "RightUpLeg"]);
+    assert!(misses.is_empty(), "(yaw, seed, wrong bits): {misses:?}");
+}
+
 /// The solve treats a figure and its mirror image alike: the skeleton's rest pose and every
 /// click mirrored left to right give the answer mirrored, the same near/far bits and the same
 /// scale (noisy clicks, first-frame bits, gaps bridged; a prior that favoured one side of the

@@ -283,11 +283,11 @@ fn from_bvh(
     })
 }
 
-/// The skeleton's rigid triples, with those through the zero-length joints the file's own motion
-/// never turns ([`Skeleton::rigid_triples_through`]; CMU's hip joints, which have no degree of
+/// The skeleton's rigid triples, with those through the point joints ([`Skeleton::is_point`])
+/// the file's own motion never turns ([`Skeleton::rigid_triples_through`]; CMU's hip joints, which have no degree of
 /// freedom in the capture's rig: the hips are then rigid with the root, and the pelvis triangle
 /// measures the scale of a skeleton that has no other). Only from a motion of two frames or more
-/// in which some joint does turn; a zero-length joint that turns (a lower back, a neck) carries
+/// in which some joint does turn; a point joint that turns (a lower back, a neck) carries
 /// nothing rigidly.
 fn fixed_joint_triples(
     skeleton: &mut Skeleton,
@@ -307,7 +307,7 @@ fn fixed_joint_triples(
     }
     let fixed = |j: usize| {
         skeleton.joints[j].parent.is_some()
-            && skeleton.bone_length(j) == 0.0
+            && skeleton.is_point(j)
             && rotations(j).all(still)
             && channels[j]
                 .iter()
@@ -435,6 +435,11 @@ Frame Time: 0.04
     /// A CMU-style pelvis: the hips hang from zero-length joints below the root, with a spine
     /// from a third one; `motion` the frames' rows (root 6 channels, then 3 per joint).
     fn pelvis(motion: &[&str]) -> Skeleton {
+        pelvis_at("0 0 0", motion)
+    }
+
+    /// [`pelvis`] with the hip joints at `at` from the root.
+    fn pelvis_at(at: &str, motion: &[&str]) -> Skeleton {
         let joint = |name: &str, offset: &str, inner: &str| {
             format!("JOINT {name}\n{{\nOFFSET {offset}\nCHANNELS 3 Zrotation Xrotation Yrotation\n{inner}}}\n")
         };
@@ -442,7 +447,7 @@ Frame Time: 0.04
         let leg = |side: &str, x: &str| {
             joint(
                 &format!("{side}HipJoint"),
-                "0 0 0",
+                at,
                 &joint(&format!("{side}Hip"), &format!("{x} -0.5 0.2"), end),
             )
         };
@@ -476,6 +481,12 @@ Frame Time: 0.04
         // A motion in which nothing turns says nothing of the rig.
         assert!(names(&pelvis(&[rest, rest])).is_empty());
         assert!(names(&pelvis(&[rest])).is_empty());
+        // Hip joints a hair off the root (a thousandth of a bone) are points all the same; half
+        // a hip's length off, they are bones.
+        let hair = pelvis_at("0.001 0 0", &[rest, bent]);
+        assert!(hair.is_point(1));
+        assert_eq!(names(&hair), [["Hips", "LHip", "RHip"]]);
+        assert!(names(&pelvis_at("0.5 0 0", &[rest, bent])).is_empty());
     }
 
     /// Some exporters name their End Sites (`End l_toes_End`): read as End Sites, CRLF line

@@ -18,6 +18,11 @@ use crate::error::InputError;
 
 pub use registry::{find_plugin, list_plugins, load_skeleton};
 
+/// The longest a bone can be, as a fraction of the skeleton's longest bone, and still be a point
+/// ([`Skeleton::is_point`]): 1 %, under 2 px of a 500 px figure's thigh. The shortest bones of
+/// real rigs that are not points are fingers, 3 % of a thigh and more.
+pub const POINT_BONE: f64 = 0.01;
+
 /// One joint; the bone that ends at it starts at its parent.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Joint {
@@ -145,15 +150,33 @@ impl Skeleton {
             .map(|(i, _)| i)
     }
 
-    /// The bones leaving a joint that are rigid with each other: its children's bones of non-zero
-    /// length, and through a zero-length child (a joint at the same place, as the hip joints of
-    /// CMU motion capture) that child's own, whose offsets then start at this joint too.
+    /// Whether the bone ending at `joint` is a point: zero-length, or at most [`POINT_BONE`] of
+    /// the skeleton's longest bone (a joint a millimetre from its parent, as some exporters put
+    /// the hip and spine joints just off the root: too short to be drawn or to turn anything
+    /// that can be seen). The root is not a bone.
+    pub fn is_point(&self, joint: usize) -> bool {
+        self.joints[joint].parent.is_some()
+            && self.bone_length(joint) <= POINT_BONE * self.longest_bone()
+    }
+
+    /// The rest length of the skeleton's longest bone (0 for a lone root).
+    pub fn longest_bone(&self) -> f64 {
+        self.bones()
+            .map(|j| self.bone_length(j))
+            .fold(0.0, f64::max)
+    }
+
+    /// The bones leaving a joint that are rigid with each other: its children's bones that are
+    /// not points ([`Skeleton::is_point`]), and through a point child (a joint at the same place,
+    /// as the hip joints of CMU motion capture) that child's own, whose offsets are then taken as
+    /// starting at this joint too.
     pub fn rigid_children(&self, joint: usize) -> Vec<usize> {
+        let point = POINT_BONE * self.longest_bone();
         let mut out = Vec::new();
         let mut stack: Vec<usize> = self.children(joint).collect();
         stack.reverse();
         while let Some(c) = stack.pop() {
-            if self.bone_length(c) > 0.0 {
+            if self.bone_length(c) > point {
                 out.push(c);
             } else {
                 let mut more: Vec<usize> = self.children(c).collect();
@@ -599,5 +622,32 @@ mod tests {
         let t = s.derived_rigid_triples();
         assert_eq!(t.len(), 3);
         assert!(t.iter().all(|t| t[0] == 0));
+    }
+
+    #[test]
+    fn the_bones_through_a_point_joint_leave_its_parent() {
+        // Two legs from joints at the root and a hair off it, a spine from a joint 2 % of the
+        // longest bone off it (a bone of its own).
+        let s = Skeleton::from_tree(
+            "t",
+            &tree(&[
+                ("hips", None, [0.0; 3]),
+                ("l_at", Some("hips"), [0.0; 3]),
+                ("r_at", Some("hips"), [0.004, 0.0, 0.0]),
+                ("s_at", Some("hips"), [0.0, 0.02, 0.0]),
+                ("l", Some("l_at"), [0.1, -1.0, 0.0]),
+                ("r", Some("r_at"), [-0.1, -1.0, 0.0]),
+                ("spine", Some("s_at"), [0.0, 0.5, 0.0]),
+            ]),
+        )
+        .unwrap();
+        let names = |kids: Vec<usize>| -> Vec<&str> { kids.iter().map(|&j| s.name(j)).collect() };
+        assert_eq!(names(s.rigid_children(0)), ["l", "r", "s_at"]);
+        let point = |name: &str| s.is_point(s.index_of(name).unwrap());
+        assert!(point("l_at") && point("r_at") && !point("s_at") && !point("hips"));
+        assert_eq!(
+            names(s.rigid_children(s.index_of("s_at").unwrap())),
+            ["spine"]
+        );
     }
 }

@@ -155,13 +155,13 @@ fn aims(skel: &Skeleton) -> Option<Vec<Option<DVec3>>> {
 /// the turn that takes its bones (as the parent's turn leaves them) to their aims. Two aims
 /// apart fix it (the frame of the bone aimed most nearly up and of the one most across it, whose
 /// aim only fixes the turn about the first); aims all in one direction fix the shortest turn of
-/// their bones' mean direction. A zero-length joint turns with its parent (its bones are its
-/// parent's group).
+/// their bones' mean direction. A point joint ([`Skeleton::is_point`]) turns with its parent
+/// (its bones are its parent's group).
 fn turns(skel: &Skeleton, aim: &[Option<DVec3>]) -> Vec<DMat3> {
     let mut turn = vec![DMat3::IDENTITY; skel.len()];
     for j in 0..skel.len() {
         let base = skel.joints[j].parent.map_or(DMat3::IDENTITY, |p| turn[p]);
-        if j > 0 && skel.bone_length(j) == 0.0 {
+        if skel.is_point(j) {
             turn[j] = base;
             continue;
         }
