@@ -776,6 +776,52 @@ fn a_pelvis_on_joints_a_hair_off_the_root_is_still_the_pelvis() {
     assert!(misses.is_empty(), "(yaw, seed, wrong bits): {misses:?}");
 }
 
+/// A CMU figure seen nearly from the front shrugs its shoulders: its collar joints (zero-length,
+/// below the chest) turn, so the chest's group of neck and collar bones is only nearly rigid, and
+/// a collar bone lying 0.03 to 0.08 of its length off the picture plane has no side the group's
+/// products can tell. With exact clicks and the first frame's bits its own course keeps it on its
+/// side (told by the group, it was given the wrong one for 30 and 34 of the 72 frames).
+#[test]
+fn a_collar_bone_near_the_picture_plane_keeps_its_side_through_a_shrug() {
+    let src = std::fs::read_to_string(format!(
+        "{}/tests/data/jumping_jacks.bvh",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let skel = bvh::parse(&src, "jumping_jacks").unwrap().skeleton;
+    let rest = skel.rest_positions();
+    let at = |name: &str| skel.index_of(name).unwrap();
+    let collars = [(at("LeftCollar"), 1.0), (at("RightCollar"), -1.0)];
+    let view = View {
+        camera: OrbitCamera::new(-10.0, 10.0),
+        pixels_per_unit: 500.0 / skel.rest_span(),
+        center: DVec2::new(960.0, 540.0),
+    };
+    // Shrugs (degrees about the forward axis) and swings forward (about the up axis).
+    for (lift, swing) in [(10.0f64, 0.0f64), (20.0, 5.0)] {
+        let worlds: Vec<Vec<DVec3>> = (0..72)
+            .map(|f| {
+                let s = (2.0 * std::f64::consts::PI * f as f64 / 36.0).sin();
+                let mut w = rest.clone();
+                for (c, side) in collars {
+                    let r = glam::DMat3::from_rotation_z((side * lift * s).to_radians())
+                        * glam::DMat3::from_rotation_y((side * swing * s).to_radians());
+                    turn_below(&skel, &mut w, c, r);
+                }
+                w
+            })
+            .collect();
+        let (truth, solved) = solve_from_first_bits(&skel, &worlds, &view, 0.0, 1);
+        for bone in ["LeftShoulder", "RightShoulder"] {
+            let j = at(bone);
+            let wrong = (0..72)
+                .filter(|&f| solved.solution.bits[f][j] != truth[f][j].unwrap())
+                .count();
+            assert_eq!(wrong, 0, "{bone}, shrug {lift}, swing {swing}");
+        }
+    }
+}
+
 /// The solve treats a figure and its mirror image alike: the skeleton's rest pose and every
 /// click mirrored left to right give the answer mirrored, the same near/far bits and the same
 /// scale (noisy clicks, first-frame bits, gaps bridged; a prior that favoured one side of the

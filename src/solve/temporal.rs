@@ -1580,7 +1580,11 @@ fn sibling_hints(
         // The group's side from the feet below it: all a flat group has (and a group nearly
         // flat has little more in its handedness).
         let feet_forward = trunk.and_then(|t| FeetForward::new(skel, p, &members, feet, t.front));
-        let refine = noise > 0.0 && own_group(skel, &members, p);
+        let own = own_group(skel, &members, p);
+        let refine = noise > 0.0 && own;
+        // A shoulder girdle through point joints (CMU's collar joints, which shrug) is only
+        // nearly rigid; a pelvis is one bone.
+        let loose = !own && p != 0;
         let mut group: Vec<rigid::Member> = Vec::with_capacity(k);
         let mut refined = [0.0; rigid::MAX_MEMBERS];
         let all_drawn = |f: usize| members.iter().all(|&c| drawings[c][f].is_some());
@@ -1728,8 +1732,15 @@ fn sibling_hints(
                 let m = pats[f - s];
                 for (i, &c) in members.iter().enumerate() {
                     // A bone in the picture plane has no side to be told: its own inference
-                    // (and its rest side) decides.
+                    // (and its rest side) decides; nor, after the run's first frame, does a
+                    // loose group's member near it.
                     if z[(f - s) * k + i].abs() <= 1e-6 * skel.bone_length(c) {
+                        continue;
+                    }
+                    if loose
+                        && f > s
+                        && z[(f - s) * k + i].abs() < LOOSE_GROUP_PLANE * skel.bone_length(c)
+                    {
                         continue;
                     }
                     out[c][f] = Some(Depth::from_dz(g[f - s].sign() * pattern_sign(m, i)));
@@ -1739,6 +1750,20 @@ fn sibling_hints(
     }
     GroupHints { bits: out, margin }
 }
+
+/// How near the picture plane (depth over length) a member of a loose sibling group may be,
+/// after the group's first frame, and still be told its side by the group. A group is loose when
+/// it is reached through point joints ([`own_group`] does not hold) and is not the root's: a
+/// shoulder girdle whose collar joints may turn a little (CMU's shrug), where a pelvis is one
+/// bone. The products of the members' depths that the group's side pattern is read from are then
+/// off by as much as those of two members near the plane are: a held-out run's collar bones were
+/// given the wrong side for 15 frames with exact clicks (`docs/accuracy.md`, "Joints a hair off
+/// their parent"). That run (four seeds, 1 px, first-frame bits): 46.3 to 44.0 mm; the accuracy
+/// benchmark's motions (ten seeds) 34.59 to 34.60, no bits 39.75 to 39.76, exact clicks 7.13
+/// both. Every group through point joints loose, the root's too, did better on the benchmark
+/// (34.41 mm) but left a spine 0.2 of its length off the plane to itself where the hips, far
+/// out of it, told its side through a rigid pelvis.
+const LOOSE_GROUP_PLANE: f64 = 0.3;
 
 /// Above this misfit ([`pair_misfit`]) in a frame, beyond what the click noise explains, a rigid
 /// pair is not rigid there.
