@@ -284,11 +284,11 @@ fn from_bvh(
 }
 
 /// The skeleton's rigid triples, with those through the point joints ([`Skeleton::is_point`])
-/// the file's own motion never turns ([`Skeleton::rigid_triples_through`]; CMU's hip joints, which have no degree of
-/// freedom in the capture's rig: the hips are then rigid with the root, and the pelvis triangle
-/// measures the scale of a skeleton that has no other). Only from a motion of two frames or more
-/// in which some joint does turn; a point joint that turns (a lower back, a neck) carries
-/// nothing rigidly.
+/// the file's own motion never turns ([`Skeleton::rigid_triples_through`]; CMU's hip joints,
+/// which have no degree of freedom in the capture's rig: the hips are then rigid with the root,
+/// and the pelvis triangle measures the scale of a skeleton that has no other). Only from a
+/// motion of two frames or more in which some joint does turn; a point joint that turns (a lower
+/// back, a neck) carries nothing rigidly.
 fn fixed_joint_triples(
     skeleton: &mut Skeleton,
     channels: &[Vec<(Channel, usize)>],

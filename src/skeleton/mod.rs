@@ -19,8 +19,8 @@ use crate::error::InputError;
 pub use registry::{find_plugin, list_plugins, load_skeleton};
 
 /// The longest a bone can be, as a fraction of the skeleton's longest bone, and still be a point
-/// ([`Skeleton::is_point`]): 1 %, under 2 px of a 500 px figure's thigh. The shortest bones of
-/// real rigs that are not points are fingers, 3 % of a thigh and more.
+/// ([`Skeleton::is_point`]): 1 %, under 2 px of a 500 px figure's thigh. The shortest other
+/// bones of the motion captures in `docs/accuracy.md` are fingers, 5 % of the longest and more.
 pub const POINT_BONE: f64 = 0.01;
 
 /// One joint; the bone that ends at it starts at its parent.
@@ -187,7 +187,7 @@ impl Skeleton {
         out
     }
 
-    /// The bone leaving `joint` (through zero-length joints, [`Skeleton::rigid_children`]) that
+    /// The bone leaving `joint` (through point joints, [`Skeleton::rigid_children`]) that
     /// carries the most joints: the way a chain goes on (from a body's root, its spine).
     pub fn main_child(&self, joint: usize) -> Option<usize> {
         self.rigid_children(joint)

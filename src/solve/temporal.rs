@@ -480,7 +480,7 @@ pub(crate) fn solve_shot_beside<U: Send + Sync>(
     let parent = |j: usize| skel.joints[j].parent.unwrap_or(0);
     let members: Vec<Vec<usize>> = (0..nj).map(|p| sibling_members(skel, p)).collect();
     let groups: Vec<usize> = (0..nj).filter(|&p| members[p].len() >= 2).collect();
-    // The group a bone is a member of (its parent's, or through zero-length joints an ancestor's).
+    // The group a bone is a member of (its parent's, or through point joints an ancestor's).
     let mut group_of: Vec<Option<usize>> = vec![None; nj];
     for (g, &p) in groups.iter().enumerate() {
         for &c in &members[p] {
@@ -788,8 +788,8 @@ pub(crate) fn solve_shot_beside<U: Send + Sync>(
 
 /// The depths of the members of the sibling group at joint `p`, refined together frame by frame
 /// ([`super::rigid`]: the products of their depths the group's rigidity fixes), where every member
-/// is solved. Only a group of `p`'s own children: one reached through a zero-length joint (CMU's
-/// hips, its collar joints) turns at that joint. A user's bit keeps its side; a bone turned to
+/// is solved. Only a group of `p`'s own children: one reached through a point joint (CMU's
+/// hips, its collar joints) may turn at that joint. A user's bit keeps its side; a bone turned to
 /// the other side by the refinement is proposed on it.
 fn refine_rigid_group(
     input: &ShotInput,
@@ -841,8 +841,8 @@ fn refine_rigid_group(
 }
 
 /// Whether `members` (at least two) are bones of `p`'s own children, rigid with each other
-/// whatever the pose: not reached through a zero-length joint (CMU's hip and collar joints),
-/// which turns.
+/// whatever the pose: not reached through a point joint ([`Skeleton::is_point`]: CMU's hip and
+/// collar joints), which may turn.
 fn own_group(skel: &Skeleton, members: &[usize], p: usize) -> bool {
     members.len() >= 2 && members.iter().all(|&c| skel.joints[c].parent == Some(p))
 }
@@ -1859,7 +1859,7 @@ impl BodyFrames {
 }
 
 /// The bones of the sibling group at joint `p` ([`Skeleton::rigid_children`]), longest first (at
-/// most 6; zero-length bones have no side). Fewer than 2: no group.
+/// most 6; points have no side). Fewer than 2: no group.
 fn sibling_members(skel: &Skeleton, p: usize) -> Vec<usize> {
     let mut members = skel.rigid_children(p);
     members.sort_by(|&a, &b| skel.bone_length(b).total_cmp(&skel.bone_length(a)));
