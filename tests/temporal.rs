@@ -16,16 +16,26 @@ struct Shot {
     view: View,
 }
 
-fn shot(file: &str, yaw: f64, noise: f64, seed: u64, frames: usize) -> Shot {
+/// The BVH file `file` of `tests/data`.
+fn data(file: &str) -> bvh::BvhData {
     let src = std::fs::read_to_string(format!("{}/tests/data/{file}", env!("CARGO_MANIFEST_DIR")))
         .unwrap();
-    let data = bvh::parse(&src, file).unwrap();
-    let skel = data.skeleton.clone();
-    let view = View {
+    bvh::parse(&src, file).unwrap()
+}
+
+/// The accuracy benchmark's view of `skel` from `yaw` (pitch 10, the figure's span 500 px).
+fn span_view(skel: &Skeleton, yaw: f64) -> View {
+    View {
         camera: OrbitCamera::new(yaw, 10.0),
         pixels_per_unit: 500.0 / skel.rest_span(),
         center: DVec2::new(960.0, 540.0),
-    };
+    }
+}
+
+fn shot(file: &str, yaw: f64, noise: f64, seed: u64, frames: usize) -> Shot {
+    let data = data(file);
+    let skel = data.skeleton.clone();
+    let view = span_view(&skel, yaw);
     let worlds: Vec<Vec<DVec3>> = (0..data.frame_count().min(frames))
         .map(|f| data.world_positions(f))
         .collect();
@@ -703,11 +713,7 @@ fn pelvis_read_mirrored(
     let pelvis: Vec<usize> = pelvis.iter().map(|j| skel.index_of(j).unwrap()).collect();
     let mut misses = Vec::new();
     for yaw in [20.0, 110.0, 200.0, 290.0] {
-        let view = View {
-            camera: OrbitCamera::new(yaw, 10.0),
-            pixels_per_unit: 500.0 / skel.rest_span(),
-            center: DVec2::new(960.0, 540.0),
-        };
+        let view = span_view(skel, yaw);
         for seed in 1..=6 {
             let (truth, solved) = solve_from_first_bits(skel, worlds, &view, 1.0, seed);
             let wrong = (n - 8..n)
@@ -730,12 +736,7 @@ fn pelvis_read_mirrored(
 /// sides after it (without the handedness, 4 of the 24 shots end mirrored).
 #[test]
 fn a_pelvis_turning_round_through_the_picture_plane_is_followed() {
-    let src = std::fs::read_to_string(format!(
-        "{}/tests/data/zombie.bvh",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap();
-    let skel = bvh::parse(&src, "zombie").unwrap().skeleton;
+    let skel = data("zombie.bvh").skeleton;
     // The turn about the motion's up (z).
     let mut worlds = turning_round(&skel.rest_positions(), 72, glam::DMat3::from_rotation_z);
     celcap::synth::stand_upright(&skel, &mut worlds);
@@ -750,12 +751,7 @@ fn a_pelvis_turning_round_through_the_picture_plane_is_followed() {
 /// pointing one way, the pelvis had no frame at all).
 #[test]
 fn a_pelvis_on_joints_a_hair_off_the_root_is_still_the_pelvis() {
-    let src = std::fs::read_to_string(format!(
-        "{}/tests/data/zombie.bvh",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap();
-    let zombie = bvh::parse(&src, "zombie").unwrap().skeleton;
+    let zombie = data("zombie.bvh").skeleton;
     let hair = DVec3::new(0.0005 * zombie.rest_span(), 0.0, 0.0);
     let mut tree: Vec<(String, Option<String>, DVec3)> = Vec::new();
     for j in &zombie.joints {
@@ -783,20 +779,11 @@ fn a_pelvis_on_joints_a_hair_off_the_root_is_still_the_pelvis() {
 /// side (told by the group, it was given the wrong one for 30 and 34 of the 72 frames).
 #[test]
 fn a_collar_bone_near_the_picture_plane_keeps_its_side_through_a_shrug() {
-    let src = std::fs::read_to_string(format!(
-        "{}/tests/data/jumping_jacks.bvh",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap();
-    let skel = bvh::parse(&src, "jumping_jacks").unwrap().skeleton;
+    let skel = data("jumping_jacks.bvh").skeleton;
     let rest = skel.rest_positions();
     let at = |name: &str| skel.index_of(name).unwrap();
     let collars = [(at("LeftCollar"), 1.0), (at("RightCollar"), -1.0)];
-    let view = View {
-        camera: OrbitCamera::new(-10.0, 10.0),
-        pixels_per_unit: 500.0 / skel.rest_span(),
-        center: DVec2::new(960.0, 540.0),
-    };
+    let view = span_view(&skel, -10.0);
     // Shrugs (degrees about the forward axis) and swings forward (about the up axis).
     for (lift, swing) in [(10.0f64, 0.0f64), (20.0, 5.0)] {
         let worlds: Vec<Vec<DVec3>> = (0..72)
@@ -1261,11 +1248,7 @@ fn cartoon_head_scales(head: f64, noise: f64, user: Option<f64>) -> (f64, f64) {
     for j in drawn.joints.iter_mut().filter(|j| j.segment == Some(hs)) {
         j.offset *= head;
     }
-    let view = View {
-        camera: OrbitCamera::new(30.0, 10.0),
-        pixels_per_unit: 500.0 / skel.rest_span(),
-        center: DVec2::new(960.0, 540.0),
-    };
+    let view = span_view(&skel, 30.0);
     let rest = drawn.rest_positions();
     let worlds: Vec<Vec<DVec3>> = (0..120)
         .map(|f| {
