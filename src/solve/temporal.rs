@@ -1758,9 +1758,9 @@ fn sibling_hints(
 /// bone. The products of the members' depths that the group's side pattern is read from are then
 /// off by as much as those of two members near the plane are: a held-out run's collar bones were
 /// given the wrong side for 15 frames with exact clicks (`docs/accuracy.md`, "Joints a hair off
-/// their parent"). That run (four seeds, 1 px, first-frame bits): 46.3 to 44.0 mm; the accuracy
-/// benchmark's motions (ten seeds) 34.59 to 34.60, no bits 39.75 to 39.76, exact clicks 7.13
-/// both. Every group through point joints loose, the root's too, did better on the benchmark
+/// their parent"). That run (four seeds, 1 px, first-frame bits): 46.3 to 44.0 mm (0.2: 45.3,
+/// 0.4: 43.9); the accuracy benchmark's motions (ten seeds) 34.59 to 34.60 (0.2 and 0.4 the
+/// same), no bits 39.75 to 39.76, exact clicks 7.13 both. Every group through point joints loose, the root's too, did better on the benchmark
 /// (34.41 mm) but left a spine 0.2 of its length off the plane to itself where the hips, far
 /// out of it, told its side through a rigid pelvis.
 const LOOSE_GROUP_PLANE: f64 = 0.3;
