@@ -1734,13 +1734,8 @@ fn sibling_hints(
                     // A bone in the picture plane has no side to be told: its own inference
                     // (and its rest side) decides; nor, after the run's first frame, does a
                     // loose group's member near it.
-                    if z[(f - s) * k + i].abs() <= 1e-6 * skel.bone_length(c) {
-                        continue;
-                    }
-                    if loose
-                        && f > s
-                        && z[(f - s) * k + i].abs() < LOOSE_GROUP_PLANE * skel.bone_length(c)
-                    {
+                    let (zi, r) = (z[(f - s) * k + i].abs(), skel.bone_length(c));
+                    if zi <= 1e-6 * r || (loose && f > s && zi < LOOSE_GROUP_PLANE * r) {
                         continue;
                     }
                     out[c][f] = Some(Depth::from_dz(g[f - s].sign() * pattern_sign(m, i)));
@@ -1760,9 +1755,10 @@ fn sibling_hints(
 /// given the wrong side for 15 frames with exact clicks (`docs/accuracy.md`, "Joints a hair off
 /// their parent"). That run (four seeds, 1 px, first-frame bits): 46.3 to 44.0 mm (0.2: 45.3,
 /// 0.4: 43.9); the accuracy benchmark's motions (ten seeds) 34.59 to 34.60 (0.2 and 0.4 the
-/// same), no bits 39.75 to 39.76, exact clicks 7.13 both. Every group through point joints loose, the root's too, did better on the benchmark
-/// (34.41 mm) but left a spine 0.2 of its length off the plane to itself where the hips, far
-/// out of it, told its side through a rigid pelvis.
+/// same), no bits 39.75 to 39.76, exact clicks 7.13 both. Every group through point joints
+/// loose, the root's too, did better on the benchmark (34.41 mm) but left a spine 0.2 of its
+/// length off the plane to itself where the hips, far out of it, told its side through a rigid
+/// pelvis.
 const LOOSE_GROUP_PLANE: f64 = 0.3;
 
 /// Above this misfit ([`pair_misfit`]) in a frame, beyond what the click noise explains, a rigid
