@@ -736,12 +736,16 @@ fn pelvis_read_mirrored(
 /// sides after it (without the handedness, 4 of the 24 shots end mirrored).
 #[test]
 fn a_pelvis_turning_round_through_the_picture_plane_is_followed() {
-    let skel = data("zombie.bvh").skeleton;
-    // The turn about the motion's up (z).
-    let mut worlds = turning_round(&skel.rest_positions(), 72, glam::DMat3::from_rotation_z);
-    celcap::synth::stand_upright(&skel, &mut worlds);
-    let misses = pelvis_read_mirrored(&skel, &worlds, &["Spine", "LeftUpLeg", "RightUpLeg"]);
+    let misses = zombie_pelvis_turned_mirrored(&data("zombie.bvh").skeleton);
     assert!(misses.is_empty(), "(yaw, seed, wrong bits): {misses:?}");
+}
+
+/// [`pelvis_read_mirrored`] of a zombie-like `skel` (its hips and spine named as zombie's)
+/// turning round on the spot about the motion's up (z).
+fn zombie_pelvis_turned_mirrored(skel: &Skeleton) -> Vec<(f64, u64, usize)> {
+    let mut worlds = turning_round(&skel.rest_positions(), 72, glam::DMat3::from_rotation_z);
+    celcap::synth::stand_upright(skel, &mut worlds);
+    pelvis_read_mirrored(skel, &worlds, &["Spine", "LeftUpLeg", "RightUpLeg"])
 }
 
 /// The same turn on zombie's skeleton with its hips and spine hung from joints a hair's breadth
@@ -766,9 +770,7 @@ fn a_pelvis_on_joints_a_hair_off_the_root_is_still_the_pelvis() {
     }
     let skel = Skeleton::from_tree("zombie_hair", &tree).unwrap();
     assert!(skel.is_point(skel.index_of("Spine_at").unwrap()));
-    let mut worlds = turning_round(&skel.rest_positions(), 72, glam::DMat3::from_rotation_z);
-    celcap::synth::stand_upright(&skel, &mut worlds);
-    let misses = pelvis_read_mirrored(&skel, &worlds, &["Spine", "LeftUpLeg", "RightUpLeg"]);
+    let misses = zombie_pelvis_turned_mirrored(&skel);
     assert!(misses.is_empty(), "(yaw, seed, wrong bits): {misses:?}");
 }
 
