@@ -962,6 +962,63 @@ fn an_arm_given_far_behind_the_body_stays_behind() {
     }
 }
 
+/// A runner's arms, swung in turn far behind the body (5 to 65 degrees from hanging, never
+/// forward), each forearm folded 90 degrees forward from its upper arm, seen from the front and
+/// from behind at 1 px with the first frame's bits. In the first frame the left arm is at its
+/// farthest back and the right one nearly hanging, so the user's bits say only of the left one
+/// that it goes behind the body; the right one follows it there. Without that reading of the
+/// bits (the behind-the-body prior off only for the arm the bits put behind) the right upper arm
+/// was read in front from the second frame on (71 of 72 frames wrong in each of the six shots).
+#[test]
+fn an_arm_swinging_as_far_behind_as_the_other_was_given_goes_there() {
+    use glam::DMat3;
+    let n = 72;
+    let skel = celcap::skeleton::registry::load_skeleton("human").unwrap();
+    let at = |name: &str| skel.index_of(name).unwrap();
+    let arms = [
+        (at("LeftShoulder"), at("LeftElbow"), -90f64, 1.0),
+        (at("RightShoulder"), at("RightElbow"), 90.0, -1.0),
+    ];
+    let rest = skel.rest_positions();
+    let worlds: Vec<Vec<DVec3>> = (0..n)
+        .map(|f| {
+            let swing = (f as f64 * std::f64::consts::TAU / 24.0).cos();
+            let mut w = rest.clone();
+            for (s, e, hang, phase) in arms {
+                let hang = DMat3::from_rotation_z(hang.to_radians());
+                let back = (35.0 + 30.0 * phase * swing).to_radians();
+                let upper = DMat3::from_rotation_x(back) * hang;
+                let fore = DMat3::from_rotation_x(back - 90f64.to_radians()) * hang;
+                let posed = arm_posed(&skel, &rest, (s, e), upper, fore);
+                for j in (0..skel.len()).filter(|&j| skel.is_descendant(j, s) && j != s) {
+                    w[j] = posed[j];
+                }
+            }
+            w
+        })
+        .collect();
+    let (le, re) = (arms[0].1, arms[1].1);
+    let back = |w: &[DVec3], s: usize, e: usize| -(w[e] - w[s]).normalize().z;
+    assert!(back(&worlds[0], arms[0].0, le) > 0.85 && back(&worlds[0], arms[1].0, re) < 0.1);
+    assert!(worlds.iter().all(|w| back(w, arms[1].0, re) > 0.0));
+    for yaw in [0.0, 180.0] {
+        for seed in 1..=3 {
+            let (truth, solved) =
+                solve_from_first_bits(&skel, &worlds, &human_view(yaw), 1.0, seed);
+            for e in [le, re] {
+                let wrong = (0..n)
+                    .filter(|&f| Some(solved.solution.bits[f][e]) != truth[f][e])
+                    .count();
+                assert!(
+                    wrong <= 2,
+                    "yaw {yaw}, seed {seed}, {}: {wrong} frames wrong",
+                    skel.name(e)
+                );
+            }
+        }
+    }
+}
+
 /// Jumping jacks seen from the side: the left arm, straight, swung out sideways from hanging to
 /// overhead and back twice (toward the camera from one side, away from it from the other), at
 /// 1 px with the first frame's bits (and with exact clicks). Hanging, the forearm is in the

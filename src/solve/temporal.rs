@@ -493,6 +493,27 @@ pub(crate) fn solve_shot_beside<U: Send + Sync>(
     let upper_of: Vec<Option<&Hinge>> = (0..nj)
         .map(|j| hinges.iter().find(|h| h.joint == j))
         .collect();
+    // Per joint, the hinge whose lower bone ends there.
+    let lower_of: Vec<Option<&Hinge>> = (0..nj)
+        .map(|j| hinges.iter().find(|h| h.lower == j))
+        .collect();
+    // The hinge whose forward direction a bone's priors read: an upper bone's, and a forearm's
+    // (an elbow's lower bone, a hinge without a knee's wedge).
+    let front_hinge: Vec<Option<&Hinge>> = (0..nj)
+        .map(|j| upper_of[j].or(lower_of[j].filter(|h| h.wedge.is_none())))
+        .collect();
+    // Neither an upper arm nor a forearm points far behind the body.
+    let behind = |j: usize| front_hinge[j].is_some_and(|h| h.wedge.is_none());
+    // A bone's peers for that prior: the body's other bones in the same place on their arm
+    // (every upper arm for an upper arm, every forearm for a forearm).
+    let behind_peers: Vec<Vec<usize>> = (0..nj)
+        .map(|j| {
+            (1..nj)
+                .filter(|&k| behind(j) && behind(k) && k != j)
+                .filter(|&k| upper_of[k].is_some() == upper_of[j].is_some())
+                .collect()
+        })
+        .collect();
     let body = BodyFrames::new(skel, &groups);
     let feet = feet(skel, &hinges);
     let rest_cands: Vec<Vec<usize>> = (0..nj).map(|j| rest_frames(skel, j)).collect();
@@ -559,6 +580,12 @@ pub(crate) fn solve_shot_beside<U: Send + Sync>(
             .into_iter()
             .flatten()
             .chain(frame_pieces(&frames_read(j)))
+            .chain(behind_peers[j].iter().flat_map(|&k| {
+                let frames = front_hinge[k].map_or(&[][..], |h| h.frames.as_slice());
+                index(Piece::Drawing(k))
+                    .into_iter()
+                    .chain(frame_pieces(frames))
+            }))
             .collect(),
         })
         .collect();
@@ -608,10 +635,11 @@ pub(crate) fn solve_shot_beside<U: Send + Sync>(
             let drawing = finished(&drawings[j]);
             let solved = |k: usize| finished(&outs[k]).bone.as_slice();
             let upper = upper_of[j];
-            let lower_of = hinges.iter().find(|h| h.lower == j);
-            // The hinge whose forward direction the bone's priors read: an upper bone's, and
-            // a forearm's (an elbow's lower bone, a hinge without a knee's wedge).
-            let front_hinge = upper.or(lower_of.filter(|h| h.wedge.is_none()));
+            let lower_of = lower_of[j];
+            let front_of = |k: usize| {
+                let h = front_hinge[k]?;
+                Some((h.front?, body.first_of(&h.frames)?))
+            };
             let priors = BonePriors {
                 // A hinge on this bone, with the upper bone as solved and the body's turn.
                 hinge: lower_of.and_then(|h| {
@@ -621,9 +649,15 @@ pub(crate) fn solve_shot_beside<U: Send + Sync>(
                         rot: body.first_of(&h.frames)?,
                     })
                 }),
-                front: front_hinge.and_then(|h| Some((h.front?, body.first_of(&h.frames)?))),
-                // Neither an upper arm nor a forearm points far behind the body.
-                behind: front_hinge.is_some_and(|h| h.wedge.is_none()),
+                front: front_of(j),
+                behind: behind(j),
+                // Where the user put one of the body's arms far behind it, its other arms swing
+                // there too.
+                peer_told: behind_peers[j].iter().any(|&k| {
+                    front_of(k).is_some_and(|(fw, rots)| {
+                        told_far_behind(input, k, finished(&drawings[k]).as_slice(), fw, rots)
+                    })
+                }),
                 outward: upper.and_then(|h| h.outward),
                 // Not a hinge's bone. A forearm or shin hangs from its elbow or knee, not from
                 // the body's turn (a figure bowing with its arms hanging). A thigh or upper arm
@@ -1083,6 +1117,9 @@ struct BonePriors<'a> {
     /// The bone pays for pointing behind the body ([`FRONT_WEIGHT`]): an upper arm or a
     /// forearm (for a thigh the forward direction serves [`BonePriors::outward`]).
     behind: bool,
+    /// The user's bits put one of the bone's peers for [`BonePriors::behind`] (the body's other
+    /// upper arms, or forearms) far behind the body ([`told_far_behind`]): the prior is off.
+    peer_told: bool,
     /// The bone is a hinge's upper bone: the limb's outward direction (rest pose), carried by
     /// the turns of [`BonePriors::front`].
     outward: Option<Outward>,
@@ -1158,6 +1195,52 @@ pub const FRONT_MARGIN: f64 = 0.3;
 /// so in the first frame and read in front from the second on: 60.2 to 47.9 mm (two seeds; exact
 /// clicks 31.9 to 20.7). Thresholds of 0.01 to 0.17: the same.
 pub const BEHIND_AS_TOLD: f64 = 0.04;
+
+/// Whether a user's bit `b` puts a bone well behind the body: the behind-the-body costs
+/// ([`wrong_side_cost`] past [`FRONT_MARGIN`]) of its two readings, whose cosines with the
+/// forward direction are `cos` (near, far), differ by more than [`BEHIND_AS_TOLD`] against the
+/// other reading.
+fn told_behind(b: Depth, cos: [f64; 2]) -> bool {
+    let cost = cos.map(|c| wrong_side_cost(c, FRONT_MARGIN));
+    cost[b as usize] - cost[1 - b as usize] > BEHIND_AS_TOLD
+}
+
+/// Whether the user's bits put bone `j`, drawn `drawing` ([`bone_drawings`]), far behind the
+/// body in some frame: well behind ([`told_behind`]), its reading's cosine with the body's
+/// forward `fw` (rest pose, turned by `rots`) below [`PEER_BEHIND_COS`]. A runner's arms swing
+/// back in turn: the first frame's bits put one far back and the other near hanging.
+fn told_far_behind(
+    input: &ShotInput,
+    j: usize,
+    drawing: &[Option<(DVec2, DVec2)>],
+    fw: DVec3,
+    rots: Turns,
+) -> bool {
+    let r = input.skeleton.bone_length(j);
+    input.frames.iter().enumerate().any(|(f, frame)| {
+        let (Some(b), Some((_, q)), Some(rot)) =
+            (frame.depth.get(j).copied().flatten(), drawing[f], rots[f])
+        else {
+            return false;
+        };
+        let cos = reading_cos(q, bone_depth(r, q.length()).0, rot * fw);
+        told_behind(b, cos) && cos[b as usize] < PEER_BEHIND_COS
+    })
+}
+
+/// How far behind the body (cosine with the forward direction) the user's bit must put an arm
+/// for the body's other arms to lose their behind-the-body prior ([`told_far_behind`]): an arm
+/// swung some 50 degrees back from the body's side. One arm alone goes back 40 degrees in a dab
+/// or a wave while the other stays in front; farther, the shoulders are in a runner's swing.
+/// Measured (first-frame bits, 1 px, two seeds): a held-out run whose left upper arm swings back
+/// as far as the right one was given, 45.2 to 33.3 mm (the default views; 55.5 to 32.9 from four
+/// others), the other thirteen held-out captures within 0.3 mm, the benchmark's motions the same
+/// bit for bit (no first frame puts an arm so far back). Without the threshold (any arm told
+/// behind), 40 asked bits (`--ask 40`) put the dab's right upper arm back to a cosine of -0.66
+/// and its left one was read behind the face: the dab from the front 23.2 to 29.8 mm. The
+/// other arms' margin taken down to the told arm's cosine instead of their prior off: the run
+/// 36.0 mm.
+pub const PEER_BEHIND_COS: f64 = -0.75;
 
 /// Weight of the prior that a stiff bone stays near its rest direction in the body's frame
 /// (the squared shortfall of the cosine below [`REST_COS`]), as [`super::prior::HINGE_WEIGHT`].
@@ -1327,13 +1410,14 @@ fn solve_bone(
             }
         }
         if let Some((fw, rots)) = priors.front {
-            // The behind-the-body costs, unweighted, kept apart until the user's bits are read.
-            let mut behind = vec![[0.0; 2]; if priors.behind { len } else { 0 }];
+            // The readings' cosines with the forward direction, kept apart until the user's bits
+            // are read.
+            let mut forward_cos = vec![[0.0; 2]; if priors.behind { len } else { 0 }];
             for (k, pr) in prior.iter_mut().enumerate() {
                 let Some(rot) = rots[s + k] else { continue };
                 let cf = reading_cos(plane[k], depth_abs[k], rot * fw);
-                if let Some(b) = behind.get_mut(k) {
-                    *b = cf.map(|c| wrong_side_cost(c, FRONT_MARGIN));
+                if let Some(b) = forward_cos.get_mut(k) {
+                    *b = cf;
                 }
                 // Across the body, on the same turn and forward cosine.
                 if let Some(ow) = &priors.outward {
@@ -1345,14 +1429,15 @@ fn solve_bone(
             }
             // Where the user put the bone well behind the body, this body's arm goes there: the
             // prior is off for the run.
-            let told = fixed.iter().zip(&behind).any(|(b, c)| {
-                b.is_some_and(|b| c[b as usize] - c[1 - b as usize] > BEHIND_AS_TOLD)
-            });
-            if !told {
+            let told = fixed
+                .iter()
+                .zip(&forward_cos)
+                .any(|(b, c)| b.is_some_and(|b| told_behind(b, *c)));
+            if !told && !priors.peer_told {
                 let w = priors.gain * FRONT_WEIGHT * r * r;
-                for (p, c) in prior.iter_mut().zip(&behind) {
-                    p[0] += w * c[0];
-                    p[1] += w * c[1];
+                for (p, c) in prior.iter_mut().zip(&forward_cos) {
+                    p[0] += w * wrong_side_cost(c[0], FRONT_MARGIN);
+                    p[1] += w * wrong_side_cost(c[1], FRONT_MARGIN);
                 }
             }
         }
