@@ -508,9 +508,9 @@ pub(crate) fn solve_shot_beside<U: Send + Sync>(
     // (every upper arm for an upper arm, every forearm for a forearm).
     let behind_peers: Vec<Vec<usize>> = (0..nj)
         .map(|j| {
+            let upper = upper_of[j].is_some();
             (1..nj)
-                .filter(|&k| behind(j) && behind(k) && k != j)
-                .filter(|&k| upper_of[k].is_some() == upper_of[j].is_some())
+                .filter(|&k| behind(j) && behind(k) && k != j && upper_of[k].is_some() == upper)
                 .collect()
         })
         .collect();
