@@ -155,8 +155,12 @@ impl Skeleton {
     /// the hip and spine joints just off the root: too short to be drawn or to turn anything
     /// that can be seen). The root is not a bone.
     pub fn is_point(&self, joint: usize) -> bool {
-        self.joints[joint].parent.is_some()
-            && self.bone_length(joint) <= POINT_BONE * self.longest_bone()
+        self.joints[joint].parent.is_some() && self.bone_length(joint) <= self.point_length()
+    }
+
+    /// The longest a point's bone may be ([`POINT_BONE`] of the longest bone).
+    fn point_length(&self) -> f64 {
+        POINT_BONE * self.longest_bone()
     }
 
     /// The rest length of the skeleton's longest bone (0 for a lone root).
@@ -171,7 +175,8 @@ impl Skeleton {
     /// as the hip joints of CMU motion capture) that child's own, whose offsets are then taken as
     /// starting at this joint too.
     pub fn rigid_children(&self, joint: usize) -> Vec<usize> {
-        let point = POINT_BONE * self.longest_bone();
+        // Every child has a parent: a point is a bone no longer than this.
+        let point = self.point_length();
         let mut out = Vec::new();
         let mut stack: Vec<usize> = self.children(joint).collect();
         stack.reverse();
