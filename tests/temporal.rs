@@ -1360,3 +1360,99 @@ fn a_head_drawn_larger_or_smaller_is_its_segments_factor_not_the_figures_scale()
         );
     }
 }
+
+/// `obs` with the click of `joint` at frame `f` moved by `by` pixels.
+fn slipped(mut obs: Vec<FrameObs>, slips: &[(usize, usize, DVec2)]) -> Vec<FrameObs> {
+    for &(f, j, by) in slips {
+        obs[f].points[j] = obs[f].points[j].map(|p| p + by);
+    }
+    obs
+}
+
+#[test]
+fn a_click_slipped_onto_another_line_is_left_out_and_bridged() {
+    let s = shot("jumping_jacks.bvh", 30.0, 1.0, 5, 125);
+    let joint = |name: &str| s.skel.index_of(name).unwrap();
+    // A wrist, the root (which moves every other joint's root-relative track) and a knee, each
+    // off by 20-30 px for one frame; the clicks' noise is 1 px.
+    let slips = [
+        (30, joint("RightWrist"), DVec2::new(25.0, -10.0)),
+        (60, 0, DVec2::new(-20.0, 0.0)),
+        (61, joint("LeftElbow"), DVec2::new(0.0, 22.0)),
+        (100, joint("LeftKnee"), DVec2::new(14.0, 24.0)),
+    ];
+    let given = SolveOptions {
+        pixels_per_unit: Some(s.view.pixels_per_unit),
+        ..Default::default()
+    };
+    let clean = solve_observations(&s.skel, &s.obs, &s.times, &given).unwrap();
+    assert_eq!(clean.slips, vec![], "no slip in the clean clicks");
+    let obs = slipped(s.obs.clone(), &slips);
+    let solved = solve_observations(&s.skel, &obs, &s.times, &given).unwrap();
+    let want: Vec<(usize, usize)> = slips.iter().map(|&(f, j, _)| (f, j)).collect();
+    assert_eq!(solved.slips, want);
+    // Every joint still has a position there, near the truth.
+    for &(f, j) in &want {
+        assert!(
+            solved.solution.poses[f].joints[j].is_some(),
+            "frame {f} joint {j}"
+        );
+    }
+    let (e_clean, e_slipped) = (
+        mean_error(&s, &clean.solution.poses),
+        mean_error(&s, &solved.solution.poses),
+    );
+    assert!(
+        e_slipped < e_clean * 1.05 + 0.2,
+        "slipped {e_slipped} mm against {e_clean} mm clean"
+    );
+    // Each slipped frame's pose is as good as the clean solve's there.
+    for &(f, _, _) in &slips {
+        let one = |poses: &[celcap::solve::FramePose]| {
+            mean_error(
+                &Shot {
+                    skel: s.skel.clone(),
+                    worlds: vec![s.worlds[f].clone()],
+                    obs: Vec::new(),
+                    times: Vec::new(),
+                    view: s.view,
+                },
+                &poses[f..=f],
+            )
+        };
+        let (c, e) = (one(&clean.solution.poses), one(&solved.solution.poses));
+        assert!(e < c + 5.0, "frame {f}: {e} mm against {c} mm clean");
+    }
+}
+
+#[test]
+fn snaps_holds_and_sweeps_are_not_slips() {
+    // The dab's and the jumping jacks' sweeps at 1 px from every view, as captured (30 fps) and
+    // on twos (every other pose, each held for two frames).
+    for file in ["dab.bvh", "jumping_jacks.bvh"] {
+        for yaw in [0.0, 45.0, 90.0, 135.0] {
+            let s = shot(file, yaw, 1.0, 3, 400);
+            let solved = solve_observations(&s.skel, &s.obs, &s.times, &SolveOptions::default());
+            assert_eq!(solved.unwrap().slips, vec![], "{file} from {yaw}");
+            let twos: Vec<Vec<DVec3>> = s
+                .worlds
+                .iter()
+                .step_by(2)
+                .flat_map(|w| [w.clone(), w.clone()])
+                .collect();
+            let obs = observed(&s.skel, &twos, &s.view, 1.0, 4);
+            let solved = solve_observations(&s.skel, &obs, &s.times, &SolveOptions::default());
+            assert_eq!(solved.unwrap().slips, vec![], "{file} from {yaw} on twos");
+        }
+    }
+    // A snap between two poses far apart, each held for half a second.
+    let s = shot("jumping_jacks.bvh", 30.0, 0.0, 1, 100);
+    let order = [0, 60, 0, 60]
+        .iter()
+        .flat_map(|&f| std::iter::repeat_n(f, 12));
+    let worlds: Vec<Vec<DVec3>> = order.map(|f| s.worlds[f].clone()).collect();
+    let obs = observed(&s.skel, &worlds, &s.view, 1.0, 11);
+    let times: Vec<f64> = (0..worlds.len()).map(|f| f as f64 / 24.0).collect();
+    let solved = solve_observations(&s.skel, &obs, &times, &SolveOptions::default()).unwrap();
+    assert_eq!(solved.slips, vec![]);
+}

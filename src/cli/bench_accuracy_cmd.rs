@@ -77,6 +77,11 @@ pub struct BenchAccuracyArgs {
     /// below it, in that frame, and the errors are over the joints it gives
     #[arg(long, default_value_t = 0.0)]
     pub drop: f64,
+    /// Move each click (the root's too) with this chance (0 to 1) by 10 to 40 px in a random
+    /// direction, as an animator's slip onto a neighbouring line of the drawing (on top of the
+    /// noise)
+    #[arg(long, default_value_t = 0.0)]
+    pub misclick: f64,
     /// Each drawing held for this many frames, as cartoon animation on twos or threes: the
     /// motion resampled to `fps / hold` and each of its poses shown `hold` times at `fps`, each
     /// frame clicked on its own
@@ -202,6 +207,7 @@ pub fn run_one(
     seed: u64,
     ask: usize,
     drop: f64,
+    misclick: f64,
 ) -> RunErrors {
     let skel = &data.skeleton;
     let span = skel.rest_span();
@@ -225,6 +231,21 @@ pub fn run_one(
                 if miss.uniform() < drop {
                     o.points[j] = None;
                     o.depth[j] = None;
+                }
+            }
+        }
+    }
+    if misclick > 0.0 {
+        // Its own draws too.
+        let mut slip = Rng::new(seed ^ 0x5117_C11C);
+        for o in &mut obs {
+            for p in o.points.iter_mut().flatten() {
+                if slip.uniform() < misclick {
+                    let (a, r) = (
+                        std::f64::consts::TAU * slip.uniform(),
+                        10.0 + 30.0 * slip.uniform(),
+                    );
+                    *p += r * DVec2::new(a.cos(), a.sin());
                 }
             }
         }
@@ -332,6 +353,9 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
     if !(0.0..=1.0).contains(&a.drop) {
         return Err(InputError::new("--drop must be a chance from 0 to 1").into());
     }
+    if !(0.0..=1.0).contains(&a.misclick) {
+        return Err(InputError::new("--misclick must be a chance from 0 to 1").into());
+    }
     let files: Vec<PathBuf> = if a.bvh.is_empty() {
         ["dab.bvh", "jumping_jacks.bvh", "zombie.bvh"]
             .iter()
@@ -431,6 +455,7 @@ pub fn run(a: &BenchAccuracyArgs) -> Result<()> {
                             a.seed.wrapping_add(vi as u64 * 7919),
                             a.ask,
                             a.drop,
+                            a.misclick,
                         );
                         if a.verbose {
                             let mut e = r.errors_mm.clone();

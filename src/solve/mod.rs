@@ -26,6 +26,7 @@ pub mod robust;
 pub mod root;
 pub mod scale;
 pub mod shot;
+pub mod slips;
 pub mod smooth;
 pub mod temporal;
 pub mod upright;

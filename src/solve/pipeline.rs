@@ -14,6 +14,7 @@ use super::scale::{
     estimate_scales, global_from_groups, group_bones, segment_factor, GroupScale, ScaleEstimate,
 };
 use super::shot::{ShotInput, ShotSolution};
+use super::slips::{find_slips, without};
 use super::temporal::{
     root_track, shot_noise, smoothed_click, smoothed_noise, smoothed_track_each, smoothed_tracks,
     solve_shot_beside, solve_shot_with_tracks, Motion, TemporalParams, Tracks, SCALE_XY_GAIN,
@@ -45,6 +46,9 @@ pub struct Solved {
     pub estimate: ScaleEstimate,
     /// The smoothing strength used: the click noise assumed, pixels (the user's, else estimated).
     pub smoothing: f64,
+    /// The clicks taken for slips and left out of the solve, bridged from the frames beside
+    /// them ([`super::slips`]), as (frame, joint) in frame order; the pose there is still given.
+    pub slips: Vec<(usize, usize)>,
 }
 
 /// Below this median triple misfit (relative) the clicks are taken as exact.
@@ -72,9 +76,9 @@ pub fn solve_observations(
     options: &SolveOptions,
 ) -> Option<Solved> {
     let Some((bridged, filled)) = bridge_gaps(skeleton, frames) else {
-        return solve_clicks(skeleton, frames, frames, times, options);
+        return solve_clicks(skeleton, frames, frames, times, options, true);
     };
-    let mut solved = solve_clicks(skeleton, &bridged, frames, times, options)?;
+    let mut solved = solve_clicks(skeleton, &bridged, frames, times, options, true)?;
     let solution = &mut solved.solution;
     for (f, row) in filled.iter().enumerate() {
         let Some(pose) = solution.poses.get_mut(f).filter(|_| row.contains(&true)) else {
@@ -190,6 +194,7 @@ fn solve_clicks(
     clicked: &[FrameObs],
     times: &[f64],
     options: &SolveOptions,
+    look_for_slips: bool,
 ) -> Option<Solved> {
     let user_smoothing = options.smoothing.filter(|s| s.is_finite() && *s >= 0.0);
     let user = options.pixels_per_unit.is_some();
@@ -232,6 +237,23 @@ fn solve_clicks(
     };
     if smoothing > 0.0 {
         let runs = held_runs(clicked, smoothing);
+        if look_for_slips {
+            // A held drawing's frames are left alone: animation on twos steps from one drawing
+            // to the next as a slip leaves and comes back.
+            let mut held = vec![false; clicked.len()];
+            for &(s, e) in runs.iter().filter(|r| r.1 - r.0 > 1) {
+                held[s..e].fill(true);
+            }
+            if let Some((cleaned, bridged, slips)) =
+                without_slips(skeleton, clicked, smoothing, &held)
+            {
+                // Solved again without them: the noise, the scale and the held drawings too.
+                let solve_on = bridged.as_deref().unwrap_or(&cleaned);
+                let mut solved = solve_clicks(skeleton, solve_on, &cleaned, times, options, false)?;
+                solved.slips = slips;
+                return Some(solved);
+            }
+        }
         if runs.len() < clicked.len() {
             return solve_held(
                 skeleton,
@@ -251,6 +273,47 @@ fn solve_clicks(
         exact_scales,
         (smoothing, false),
     )
+}
+
+/// How many times [`without_slips`] looks again once the slips it found are bridged (a slip
+/// beside another, in time or in the figure, shows only once the other is gone).
+const SLIP_ROUNDS: usize = 3;
+
+/// The clicks without the slips of [`find_slips`] for click noise `noise_px` (none looked for
+/// in the frames `held`), the same bridged ([`bridge_gaps`]; `None` when nothing needed it) and
+/// the slips in frame order; `None` without a slip.
+#[allow(clippy::type_complexity)]
+fn without_slips(
+    skeleton: &Skeleton,
+    clicked: &[FrameObs],
+    noise_px: f64,
+    held: &[bool],
+) -> Option<(Vec<FrameObs>, Option<Vec<FrameObs>>, Vec<(usize, usize)>)> {
+    let find = |frames: &[FrameObs]| {
+        let mut found = find_slips(skeleton, frames, noise_px);
+        found.retain(|&(f, _)| !held[f]);
+        found
+    };
+    let mut slips = find(clicked);
+    if slips.is_empty() {
+        return None;
+    }
+    let mut cleaned = without(clicked, &slips);
+    let mut bridged = bridge_gaps(skeleton, &cleaned).map(|b| b.0);
+    for _ in 1..SLIP_ROUNDS {
+        let more: Vec<(usize, usize)> = find(bridged.as_deref().unwrap_or(&cleaned))
+            .into_iter()
+            .filter(|s| slips.binary_search(s).is_err())
+            .collect();
+        if more.is_empty() {
+            break;
+        }
+        slips.extend(more);
+        slips.sort_unstable();
+        cleaned = without(clicked, &slips);
+        bridged = bridge_gaps(skeleton, &cleaned).map(|b| b.0);
+    }
+    Some((cleaned, bridged, slips))
 }
 
 /// The smoothing strength for an estimated click noise of `noise_px`: none below
@@ -393,6 +456,7 @@ fn solve_smoothed(
         scales,
         estimate,
         smoothing,
+        slips: Vec::new(),
     })
 }
 

@@ -1,0 +1,280 @@
+//! Slips: a click far off its joint's track for one frame, as when the animator's click lands
+//! on a neighbouring line of the drawing. Under the smoothing's least squares one such click
+//! drags its neighbours in time, and near the picture plane it can turn a bone's near/far
+//! reading for the rest of the shot; left out and bridged like a joint left unclicked
+//! ([`super::pipeline::bridge_gaps`]) it costs nothing.
+//!
+//! Each joint's track is taken relative to the root's (the body's travel, a jump, is no slip),
+//! and a click off by `S` for one frame puts `6 S` into the fourth difference of its track at
+//! that frame (`-4 S` at the frames beside it, `S` two away), where smooth motion at animation
+//! frame rates puts little and the click noise `sqrt(70)` times its own. Motion can put as much
+//! there too, so a slip must also:
+//! - move its joint alone: a sudden stop (a punch landing, a foot planted) stops the joints
+//!   beside it in the skeleton too, and their tracks kick the same way;
+//! - leave the track and come back: a sudden turn or stop is on the straight line of the two
+//!   frames before it and on that of the two after it, a slip is off both by the same;
+//! - go further than the joint moves in a frame there: on a fast sweep a slip is lost in the
+//!   motion, and a fast sweep's sampling is what most looks like one.
+//!
+//! A slip of the root's moves every other joint's track at once: the root slipped where most of
+//! them kick alike.
+
+use glam::DVec2;
+
+use super::smooth::fourth_difference;
+use super::FrameObs;
+use crate::skeleton::Skeleton;
+
+/// How far above the click noise a track's fourth difference must be for a slip: this many of
+/// its standard deviations (`sqrt(70)` times the noise per coordinate). Noise alone reaches it
+/// once in some 270 000 frames of a joint.
+pub const SLIP_SIGMAS: f64 = 5.0;
+
+/// A slip moves its own joint only: every joint beside it in the skeleton (its parent and its
+/// children, where clicked; not the root) has a fourth difference whose part along the joint's
+/// is under this share of it, either way.
+pub const ALONE: f64 = 0.35;
+
+/// A slip leaves the track and comes back: the click is off the straight line of the two frames
+/// before it, and of the two after it, by at least this share of the slip the fourth difference
+/// says (a sudden turn or stop is on both lines, a slip `S` is `S` off each).
+pub const RETURNS: f64 = 0.5;
+
+/// How near each other a slip's two offsets from those lines are: their difference is under
+/// this share of their summed lengths (a slip is the same click off both).
+pub const AGREE: f64 = 0.5;
+
+/// The least click noise (pixels per coordinate) the test assumes: clicks fitted to the pixel
+/// are not exact, and the motion's own fine detail is not a slip.
+pub const MIN_NOISE_PX: f64 = 0.5;
+
+/// Of the joints' kicks where the root slipped, at least this share is the root's kick (within
+/// half of it): a slip of the root's moves every other joint's track, relative to it, at once.
+pub const ROOT_SHARE: f64 = 0.75;
+
+/// The clicks of `frames` that look like slips for click noise `noise_px` (pixels per
+/// coordinate), as (frame, joint), in frame order. Only frames with two clicked frames of the
+/// joint on each side are looked at.
+pub fn find_slips(skeleton: &Skeleton, frames: &[FrameObs], noise_px: f64) -> Vec<(usize, usize)> {
+    let (nf, nj) = (frames.len(), skeleton.len());
+    if nf < 5 || nj < 2 || !noise_px.is_finite() {
+        return Vec::new();
+    }
+    let click = |f: usize, j: usize| {
+        frames
+            .get(f)?
+            .points
+            .get(j)
+            .copied()
+            .flatten()
+            .filter(|p| p.is_finite())
+    };
+    // Every joint's track relative to the root's: the body's travel (a jump) is no slip.
+    let at = |f: usize, j: usize| Some(click(f, j)? - click(f, 0)?);
+    // The fourth difference of joint j's track centred on each frame, where its five frames are
+    // clicked (none at the first two frames and the last two).
+    let mut kicks: Vec<Option<DVec2>> = vec![None; nf * nj];
+    for f in 2..nf - 2 {
+        for j in 1..nj {
+            let mut w = [DVec2::ZERO; 5];
+            let mut clicked = true;
+            for (k, p) in w.iter_mut().enumerate() {
+                match at(f + k - 2, j) {
+                    Some(a) => *p = a,
+                    None => clicked = false,
+                }
+            }
+            if clicked {
+                kicks[f * nj + j] = Some(fourth_difference(&w));
+            }
+        }
+    }
+    // The root's own: a slip of its moves every other track by the same, the other way; its
+    // kick is the other joints' median one (coordinate by coordinate), turned round.
+    let (mut xs, mut ys) = (Vec::with_capacity(nj), Vec::with_capacity(nj));
+    let root_kick: Vec<Option<DVec2>> = kicks
+        .chunks(nj)
+        .map(|row| {
+            xs.clear();
+            ys.clear();
+            for v in row.iter().flatten() {
+                xs.push(-v.x);
+                ys.push(-v.y);
+            }
+            (xs.len() >= 3).then(|| DVec2::new(median(&mut xs), median(&mut ys)))
+        })
+        .collect();
+    let kick = |f: usize, j: usize| -> Option<DVec2> {
+        if j == 0 {
+            root_kick.get(f).copied().flatten()
+        } else {
+            kicks.get(f * nj + j).copied().flatten()
+        }
+    };
+    // A track relative to the root has the noise of two clicks.
+    let threshold =
+        SLIP_SIGMAS * 70f64.sqrt() * noise_px.max(MIN_NOISE_PX) * std::f64::consts::SQRT_2;
+    let mut beside: Vec<Vec<usize>> = vec![Vec::new(); nj];
+    for (j, joint) in skeleton.joints.iter().enumerate() {
+        if let Some(p) = joint.parent {
+            beside[j].push(p);
+            beside[p].push(j);
+        }
+    }
+    let mut out = Vec::new();
+    for f in 2..nf - 2 {
+        for (j, near) in beside.iter().enumerate() {
+            let Some(v) = kick(f, j).filter(|v| v.length() > threshold) else {
+                continue;
+            };
+            let q = v.length();
+            // The peak of the pattern, not its side lobes (-4 S beside it).
+            let peak = [f - 1, f + 1]
+                .iter()
+                .all(|&g| kick(g, j).is_none_or(|k| k.length() <= q));
+            if !peak {
+                continue;
+            }
+            let slip = if j == 0 {
+                let row = kicks[f * nj..(f + 1) * nj].iter().flatten();
+                let shared = row.clone().filter(|&&w| (w + v).length() < 0.5 * q).count();
+                shared as f64 >= ROOT_SHARE * row.count() as f64
+            } else {
+                // Alone: no joint beside it kicks along with it (the root's kick is in every
+                // track, so not its).
+                let alone = near
+                    .iter()
+                    .all(|&k| k == 0 || kick(f, k).is_none_or(|w| w.dot(v).abs() < ALONE * q * q));
+                // Off the lines the frames on either side were on (a sudden turn or stop is on
+                // both, a slip S is S off each).
+                let off = |a: usize, b: usize| Some(at(f, j)? - (2.0 * at(a, j)? - at(b, j)?));
+                let returns = match (off(f - 1, f - 2), off(f + 1, f + 2)) {
+                    (Some(l), Some(r)) => {
+                        let least = RETURNS * q / 6.0;
+                        l.length() > least
+                            && r.length() > least
+                            && (l - r).length() < AGREE * (l.length() + r.length())
+                    }
+                    _ => false,
+                };
+                // Further than the joint goes in a frame there (a slip on a fast sweep is lost
+                // in it).
+                let beyond = match (at(f - 2, j), at(f + 2, j)) {
+                    (Some(a), Some(b)) => q / 6.0 > (b - a).length() / 4.0,
+                    _ => false,
+                };
+                alone && returns && beyond
+            };
+            if slip {
+                out.push((f, j));
+            }
+        }
+    }
+    out
+}
+
+/// The median of `v` (reordered), which is not empty.
+fn median(v: &mut [f64]) -> f64 {
+    let mid = v.len() / 2;
+    *v.select_nth_unstable_by(mid, f64::total_cmp).1
+}
+
+/// `frames` with the clicks of `slips` left out (their bits kept).
+pub fn without(frames: &[FrameObs], slips: &[(usize, usize)]) -> Vec<FrameObs> {
+    let mut out = frames.to_vec();
+    for &(f, j) in slips {
+        if let Some(p) = out.get_mut(f).and_then(|o| o.points.get_mut(j)) {
+            *p = None;
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::DVec3;
+
+    /// A chain root - a - b - c along x.
+    fn chain() -> Skeleton {
+        let rows: Vec<(String, Option<String>, DVec3)> = [
+            ("root", None),
+            ("a", Some("root")),
+            ("b", Some("a")),
+            ("c", Some("b")),
+        ]
+        .iter()
+        .map(|&(n, p)| (n.to_string(), p.map(str::to_string), DVec3::X))
+        .collect();
+        Skeleton::from_tree("chain", &rows).unwrap()
+    }
+
+    /// 40 frames of the chain's clicks, joint `j` at frame `f` at `pos(f, j)`.
+    fn clicks(pos: impl Fn(usize, usize) -> DVec2) -> Vec<FrameObs> {
+        (0..40)
+            .map(|f| FrameObs {
+                points: (0..4).map(|j| Some(pos(f, j))).collect(),
+                depth: vec![None; 4],
+            })
+            .collect()
+    }
+
+    /// A faint deterministic jitter of about a third of a pixel.
+    fn jitter(f: usize, j: usize) -> DVec2 {
+        let h = |k: usize| ((f * 7919 + j * 104_729 + k * 31) % 97) as f64 / 97.0 - 0.5;
+        DVec2::new(h(0), h(1)) * 0.7
+    }
+
+    #[test]
+    fn a_click_off_its_track_for_a_frame_is_a_slip_and_the_motion_is_not() {
+        let skel = chain();
+        // The chain walks to the right, its tip swinging.
+        let walk = |f: usize, j: usize| {
+            let t = f as f64;
+            let swing = if j == 3 { 30.0 * (t / 6.0).sin() } else { 0.0 };
+            DVec2::new(3.0 * t + 100.0 * j as f64, swing) + jitter(f, j)
+        };
+        assert_eq!(find_slips(&skel, &clicks(walk), 1.0), vec![]);
+        for (f, j) in [(10, 2), (20, 3), (30, 0)] {
+            let off = clicks(|g, k| {
+                walk(g, k)
+                    + if (g, k) == (f, j) {
+                        DVec2::new(8.0, 15.0)
+                    } else {
+                        DVec2::ZERO
+                    }
+            });
+            assert_eq!(find_slips(&skel, &off, 1.0), vec![(f, j)], "joint {j}");
+        }
+        // A click off by about the noise is not told from it.
+        let faint = clicks(|g, k| {
+            walk(g, k)
+                + if (g, k) == (10, 2) {
+                    DVec2::new(3.0, 0.0)
+                } else {
+                    DVec2::ZERO
+                }
+        });
+        assert_eq!(find_slips(&skel, &faint, 1.0), vec![]);
+    }
+
+    #[test]
+    fn a_sudden_stop_or_turn_is_no_slip() {
+        let skel = chain();
+        // The chain's outer half sweeps 40 px a frame and stops dead at frame 20 (the joints
+        // beside b stop with it); then the tip alone turns back sharply at frame 30.
+        let pos = |f: usize, j: usize| {
+            let t = f as f64;
+            let sweep = if j >= 2 { 40.0 * t.min(20.0) } else { 0.0 };
+            let turn = if j == 3 { 30.0 * (t - 30.0).abs() } else { 0.0 };
+            DVec2::new(100.0 * j as f64, sweep + turn) + jitter(f, j)
+        };
+        // Both kick as a slip of 13 and 20 px would.
+        let kick = |f: usize, j: usize| {
+            let w: Vec<DVec2> = (f - 2..=f + 2).map(|g| pos(g, j) - pos(g, 0)).collect();
+            fourth_difference(&w).length()
+        };
+        assert!(kick(20, 2) > 75.0 && kick(30, 3) > 115.0);
+        assert_eq!(find_slips(&skel, &clicks(pos), 1.0), vec![]);
+    }
+}
