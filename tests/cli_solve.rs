@@ -449,3 +449,98 @@ fn a_flat_pelvis_seen_from_the_side_is_solved_about_as_well_as_the_captured_one(
         "flat {flat} mm, captured {captured} mm"
     );
 }
+
+/// A click slipped onto another line of the drawing for one frame is named on stderr and left
+/// out of the solve: the joint still has its 3D position there, near the one of the clean clicks.
+#[test]
+fn a_slipped_click_is_named_and_left_out() {
+    let dir = tempfile::tempdir().unwrap();
+    let kp = dir.path().join("kp.json");
+    let synth = celcap()
+        .args([
+            "synth",
+            "tests/data/jumping_jacks.bvh",
+            "--noise",
+            "1",
+            "--yaw",
+            "30",
+        ])
+        .args(["--pitch", "10", "-o"])
+        .arg(&kp)
+        .output()
+        .unwrap();
+    assert!(synth.status.success());
+    let solve = |input: &std::path::Path, out: &std::path::Path| {
+        let o = celcap()
+            .arg("solve")
+            .arg(input)
+            .args(["--skeleton", "tests/data/jumping_jacks.bvh", "-o"])
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).to_string()
+    };
+    let clean_out = dir.path().join("clean.json");
+    let err = solve(&kp, &clean_out);
+    assert!(!err.contains("slips"), "{err}");
+    let mut v: Value = serde_json::from_str(&std::fs::read_to_string(&kp).unwrap()).unwrap();
+    let knee = &mut v["frames"][40]["joints"]["LeftKnee"];
+    let x = knee[0].as_f64().unwrap();
+    knee[0] = Value::from(x + 30.0);
+    let slipped = dir.path().join("slipped.json");
+    std::fs::write(&slipped, v.to_string()).unwrap();
+    let out = dir.path().join("out.json");
+    let err = solve(&slipped, &out);
+    assert!(
+        err.contains("1 clicks far off") && err.contains("frame 40 LeftKnee"),
+        "{err}"
+    );
+    // Frame 40's joints (skeleton units).
+    let joints = |file: &std::path::Path| -> Vec<(String, [f64; 3])> {
+        let v: Value = serde_json::from_str(&std::fs::read_to_string(file).unwrap()).unwrap();
+        let js = v["frames"][40]["joints"].as_object().unwrap().clone();
+        js.into_iter()
+            .map(|(k, p)| (k, [0, 1, 2].map(|i| p[i].as_f64().unwrap())))
+            .collect()
+    };
+    let dist = |a: [f64; 3], b: [f64; 3]| (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt();
+    let (clean, got) = (joints(&clean_out), joints(&out));
+    let span = clean
+        .iter()
+        .flat_map(|a| clean.iter().map(move |b| dist(a.1, b.1)))
+        .fold(0.0, f64::max);
+    let knee = |js: &[(String, [f64; 3])]| js.iter().find(|j| j.0 == "LeftKnee").unwrap().1;
+    // The slip is 6 % of the figure's span on screen.
+    let moved = dist(knee(&clean), knee(&got));
+    assert!(moved < 0.01 * span, "moved {moved} of a span of {span}");
+}
+
+/// Clicks slipped onto other lines of the drawing (`bench-accuracy --misclick`: each click moved
+/// 10 to 40 px with a chance of 1 %) leave the solve near where it was with clean clicks (zombie,
+/// 1 px, every bit: 12.1 mm against 10.6; 20.3 when slips were smoothed as noise). A chance
+/// outside 0 to 1 is a clear message.
+#[test]
+fn the_accuracy_benchmark_slips_clicks() {
+    let run = |chance: &str| {
+        bench_accuracy(&[
+            "--noise",
+            "1",
+            "--bits",
+            "all",
+            "--scale",
+            "given",
+            "--misclick",
+            chance,
+            "tests/data/zombie.bvh",
+        ])
+    };
+    let (clean, slipped) = (bench_mean(&run("0")), bench_mean(&run("0.01")));
+    assert!(
+        slipped < 1.25 * clean,
+        "clean clicks {clean} mm, 1 % slipped {slipped} mm"
+    );
+    let bad = run("2");
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--misclick"));
+}

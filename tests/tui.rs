@@ -366,6 +366,51 @@ fn user_keys_apply() {
     assert_eq!(a.session().file, before);
 }
 
+/// A click slipped onto another line for one frame (the clicks of every frame a little noisy,
+/// the figure turning) is a problem of its frame (`n` finds it), named in words and marked in the
+/// list of joints; the solve leaves it out.
+#[test]
+fn a_slipped_click_is_a_problem_named_and_marked() {
+    let mut s = posed_session(30, |_| false, 0.0);
+    let rest = s.skeleton.rest_positions();
+    let names: Vec<String> = s.skeleton.joints.iter().map(|j| j.name.clone()).collect();
+    let knee = s.skeleton.index_of("LeftKnee").unwrap();
+    for f in 0..30 {
+        let yaw = (f as f64 * 2.0).to_radians();
+        for (j, p) in rest.iter().enumerate() {
+            // About 0.9 px of noise, deterministic.
+            let h = |k: usize| ((f * 7919 + j * 104_729 + k * 31) % 97) as f64 / 97.0 - 0.5;
+            let x = yaw.cos() * p.x + yaw.sin() * p.z;
+            let slip = if (f, j) == (15, knee) { 25.0 } else { 0.0 };
+            let m = JointMark::at(
+                254.0 + x * 250.0 + 3.0 * h(0) + slip,
+                330.0 - p.y * 250.0 + 3.0 * h(1),
+            );
+            let e = s.file.edit_joint(f, &names[j], Some(m));
+            s.apply(e);
+        }
+    }
+    let mut a = app_with(s, false);
+    assert_eq!(a.solved.as_ref().unwrap().slips, vec![(15, knee)]);
+    keys(&mut a, &["."; 15]);
+    assert_eq!(a.frame, 15);
+    assert!(a.problems[15]);
+    let text = a.problem_text();
+    assert!(text.contains("LeftKnee placed far off its track"), "{text}");
+    assert_eq!(a.frame_slips(), vec![knee]);
+    let t = render(&mut a, 160, 48);
+    let text: String = t
+        .backend()
+        .buffer()
+        .content()
+        .iter()
+        .map(|c| c.symbol())
+        .collect();
+    assert_eq!(text.matches("slip?").count(), 1);
+    keys(&mut a, &["."]);
+    assert!(a.frame_slips().is_empty());
+}
+
 fn render(app: &mut App, w: u16, h: u16) -> Terminal<TestBackend> {
     app.update(Action::Resize {
         width: w,

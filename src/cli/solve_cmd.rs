@@ -117,6 +117,26 @@ pub fn report(solved: &Solved, shot: &Shot, verbose: bool) {
         clamped,
         frames_clamped
     );
+    if !solved.slips.is_empty() {
+        // Far off their joint's track for one frame: left out, the frames beside them bridge.
+        const LISTED: usize = 20;
+        let list: Vec<String> = solved
+            .slips
+            .iter()
+            .take(LISTED)
+            .map(|&(f, j)| {
+                let frame = shot.indices.get(f).copied().unwrap_or(f);
+                format!("frame {frame} {}", skeleton.name(j))
+            })
+            .collect();
+        let more = solved.slips.len().saturating_sub(LISTED);
+        eprintln!(
+            "celcap: {} clicks far off their joint's track for one frame (slips?) left out of the solve, bridged from the frames beside them: {}{}",
+            solved.slips.len(),
+            list.join(", "),
+            if more > 0 { format!(" and {more} more") } else { String::new() }
+        );
+    }
     if verbose {
         for (i, p) in sol.poses.iter().enumerate() {
             let missing = p.joints.iter().filter(|j| j.is_none()).count();

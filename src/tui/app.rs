@@ -229,6 +229,18 @@ impl App {
             .map_or(&[], |p| p.clamped.as_slice())
     }
 
+    /// The joints whose clicks on the current frame the solve took for slips (off their track for
+    /// this frame alone) and left out ([`Solved::slips`]).
+    pub fn frame_slips(&self) -> Vec<usize> {
+        self.solved.as_ref().map_or(Vec::new(), |x| {
+            x.slips
+                .iter()
+                .filter(|&&(f, _)| f == self.frame)
+                .map(|&(_, j)| j)
+                .collect()
+        })
+    }
+
     /// The mark of a joint on the current frame.
     pub fn mark_of(&self, joint: usize) -> Option<JointMark> {
         let s = self.session();
@@ -286,6 +298,12 @@ impl App {
         self.solved = s.solve();
         let n = s.frame_count;
         let names: Vec<&str> = s.skeleton.joints.iter().map(|j| j.name.as_str()).collect();
+        let mut slipped = vec![false; n];
+        for &(f, _) in self.solved.as_ref().map_or(&[][..], |x| &x.slips[..]) {
+            if let Some(b) = slipped.get_mut(f) {
+                *b = true;
+            }
+        }
         self.problems = (0..n)
             .map(|f| {
                 let clamped = self
@@ -297,7 +315,7 @@ impl App {
                     s.file.frames.get(&f).is_some_and(|fa| {
                         fa.key && names.iter().any(|n| !fa.joints.contains_key(*n))
                     });
-                clamped || missing
+                clamped || missing || slipped[f]
             })
             .collect();
     }
@@ -860,6 +878,12 @@ impl App {
                     c.excess_text(0)
                 ));
             }
+        }
+        for j in self.frame_slips() {
+            parts.push(format!(
+                "{} placed far off its track (a slip?), left out of the 3D",
+                s.skeleton.name(j)
+            ));
         }
         if let Some(fa) = s.file.frames.get(&self.frame) {
             if fa.key {

@@ -494,6 +494,7 @@ fn joint_lines(app: &App, height: usize) -> Vec<Line<'static>> {
         (0..sk.len()).collect()
     };
     let clamps = app.frame_clamps().to_vec();
+    let slips = app.frame_slips();
     let unplaced = order.iter().filter(|&&j| app.mark_of(j).is_none()).count();
     let mut out = vec![Line::from(Span::styled(
         if unplaced == 0 {
@@ -554,6 +555,9 @@ fn joint_lines(app: &App, height: usize) -> Vec<Line<'static>> {
                 format!(" +{:.0}px", c.excess_px),
                 Style::default().fg(BONE_BAD),
             ));
+        }
+        if slips.contains(&j) {
+            spans.push(Span::styled(" slip?", Style::default().fg(BONE_BAD)));
         }
         out.push(Line::from(spans));
     }
