@@ -60,60 +60,75 @@ pub fn find_slips(skeleton: &Skeleton, frames: &[FrameObs], noise_px: f64) -> Ve
     if nf < 5 || nj < 2 || !noise_px.is_finite() {
         return Vec::new();
     }
-    let click = |f: usize, j: usize| {
-        frames
-            .get(f)?
-            .points
-            .get(j)
-            .copied()
-            .flatten()
-            .filter(|p| p.is_finite())
-    };
-    // Every joint's track relative to the root's: the body's travel (a jump) is no slip.
-    let at = |f: usize, j: usize| Some(click(f, j)? - click(f, 0)?);
-    // The fourth difference of joint j's track centred on each frame, where its five frames are
-    // clicked (none at the first two frames and the last two).
-    let mut kicks: Vec<Option<DVec2>> = vec![None; nf * nj];
-    for f in 2..nf - 2 {
-        for j in 1..nj {
-            let mut w = [DVec2::ZERO; 5];
-            let mut clicked = true;
-            for (k, p) in w.iter_mut().enumerate() {
-                match at(f + k - 2, j) {
-                    Some(a) => *p = a,
-                    None => clicked = false,
-                }
-            }
-            if clicked {
-                kicks[f * nj + j] = Some(fourth_difference(&w));
+    // Every joint's track relative to the root's (the body's travel, a jump, is no slip), not a
+    // number where either is not clicked.
+    let gone = DVec2::splat(f64::NAN);
+    let mut rel = vec![gone; nf * nj];
+    for (o, row) in frames.iter().zip(rel.chunks_mut(nj)) {
+        let Some(root) = o.points.first().copied().flatten() else {
+            continue;
+        };
+        for (r, p) in row.iter_mut().zip(&o.points).skip(1) {
+            if let Some(p) = p {
+                *r = *p - root;
             }
         }
     }
-    // The root's own: a slip of its moves every other track by the same, the other way; its
-    // kick is the other joints' median one (coordinate by coordinate), turned round.
-    let (mut xs, mut ys) = (Vec::with_capacity(nj), Vec::with_capacity(nj));
-    let root_kick: Vec<Option<DVec2>> = kicks
-        .chunks(nj)
-        .map(|row| {
-            xs.clear();
-            ys.clear();
-            for v in row.iter().flatten() {
-                xs.push(-v.x);
-                ys.push(-v.y);
-            }
-            (xs.len() >= 3).then(|| DVec2::new(median(&mut xs), median(&mut ys)))
-        })
-        .collect();
-    let kick = |f: usize, j: usize| -> Option<DVec2> {
-        if j == 0 {
-            root_kick.get(f).copied().flatten()
-        } else {
-            kicks.get(f * nj + j).copied().flatten()
-        }
-    };
+    let at = |f: usize, j: usize| Some(rel[f * nj + j]).filter(|p| p.is_finite());
     // A track relative to the root has the noise of two clicks.
     let threshold =
         SLIP_SIGMAS * 70f64.sqrt() * noise_px.max(MIN_NOISE_PX) * std::f64::consts::SQRT_2;
+    let (big, half) = (threshold * threshold, 0.25 * threshold * threshold);
+    // The fourth difference of joint j's track centred on each frame, where its five frames are
+    // clicked (none at the first two frames and the last two); the joints whose kick is over the
+    // threshold; per frame, how many joints kick at all, and at least half as much.
+    let mut kicks = vec![gone; nf * nj];
+    let mut over = Vec::new();
+    let mut counts = vec![(0usize, 0usize); nf];
+    for f in 2..nf - 2 {
+        for j in 1..nj {
+            let w = [f - 2, f - 1, f, f + 1, f + 2].map(|g| rel[g * nj + j]);
+            let v = fourth_difference(&w);
+            kicks[f * nj + j] = v;
+            let l2 = v.length_squared();
+            if l2.is_finite() {
+                counts[f].0 += 1;
+                if l2 > half {
+                    counts[f].1 += 1;
+                    if l2 > big {
+                        over.push((f, j));
+                    }
+                }
+            }
+        }
+    }
+    let row = |f: usize| kicks[f * nj..(f + 1) * nj].iter().filter(|v| v.is_finite());
+    // The root's own: a slip of its moves every other track by the same, the other way; its
+    // kick is the other joints' median one (coordinate by coordinate), turned round. Worked out
+    // only where most of them kick at least half as much as a slip would (a root's slip shows
+    // so: see below).
+    let root_kick = |f: usize| -> Option<DVec2> {
+        let (n, halfway) = counts[f];
+        if n < 3 || (halfway as f64) < ROOT_SHARE * n as f64 {
+            return None;
+        }
+        let (mut xs, mut ys): (Vec<f64>, Vec<f64>) = row(f).map(|v| (-v.x, -v.y)).unzip();
+        Some(DVec2::new(median(&mut xs), median(&mut ys)))
+    };
+    let kick = |f: usize, j: usize| -> Option<DVec2> {
+        if j == 0 {
+            root_kick(f)
+        } else {
+            Some(kicks[f * nj + j]).filter(|v| v.is_finite())
+        }
+    };
+    // The root's kicks over the threshold, then the other joints', frame by frame.
+    let mut candidates: Vec<(usize, usize)> = (2..nf - 2)
+        .filter(|&f| root_kick(f).is_some_and(|v| v.length_squared() > big))
+        .map(|f| (f, 0))
+        .collect();
+    candidates.extend(over);
+    candidates.sort_unstable();
     let mut beside: Vec<Vec<usize>> = vec![Vec::new(); nj];
     for (j, joint) in skeleton.joints.iter().enumerate() {
         if let Some(p) = joint.parent {
@@ -122,52 +137,49 @@ pub fn find_slips(skeleton: &Skeleton, frames: &[FrameObs], noise_px: f64) -> Ve
         }
     }
     let mut out = Vec::new();
-    for f in 2..nf - 2 {
-        for (j, near) in beside.iter().enumerate() {
-            let Some(v) = kick(f, j).filter(|v| v.length() > threshold) else {
-                continue;
-            };
-            let q = v.length();
-            // The peak of the pattern, not its side lobes (-4 S beside it).
-            let peak = [f - 1, f + 1]
+    for (f, j) in candidates {
+        let (Some(v), near) = (kick(f, j), &beside[j]) else {
+            continue;
+        };
+        let q = v.length();
+        // The peak of the pattern, not its side lobes (-4 S beside it).
+        let peak = [f - 1, f + 1]
+            .iter()
+            .all(|&g| kick(g, j).is_none_or(|k| k.length() <= q));
+        if !peak {
+            continue;
+        }
+        let slip = if j == 0 {
+            let shared = row(f).filter(|&&w| (w + v).length() < 0.5 * q).count();
+            shared as f64 >= ROOT_SHARE * row(f).count() as f64
+        } else {
+            // Alone: no joint beside it kicks along with it (the root's kick is in every
+            // track, so not its).
+            let alone = near
                 .iter()
-                .all(|&g| kick(g, j).is_none_or(|k| k.length() <= q));
-            if !peak {
-                continue;
-            }
-            let slip = if j == 0 {
-                let row = kicks[f * nj..(f + 1) * nj].iter().flatten();
-                let shared = row.clone().filter(|&&w| (w + v).length() < 0.5 * q).count();
-                shared as f64 >= ROOT_SHARE * row.count() as f64
-            } else {
-                // Alone: no joint beside it kicks along with it (the root's kick is in every
-                // track, so not its).
-                let alone = near
-                    .iter()
-                    .all(|&k| k == 0 || kick(f, k).is_none_or(|w| w.dot(v).abs() < ALONE * q * q));
-                // Off the lines the frames on either side were on (a sudden turn or stop is on
-                // both, a slip S is S off each).
-                let off = |a: usize, b: usize| Some(at(f, j)? - (2.0 * at(a, j)? - at(b, j)?));
-                let returns = match (off(f - 1, f - 2), off(f + 1, f + 2)) {
-                    (Some(l), Some(r)) => {
-                        let least = RETURNS * q / 6.0;
-                        l.length() > least
-                            && r.length() > least
-                            && (l - r).length() < AGREE * (l.length() + r.length())
-                    }
-                    _ => false,
-                };
-                // Further than the joint goes in a frame there (a slip on a fast sweep is lost
-                // in it).
-                let beyond = match (at(f - 2, j), at(f + 2, j)) {
-                    (Some(a), Some(b)) => q / 6.0 > (b - a).length() / 4.0,
-                    _ => false,
-                };
-                alone && returns && beyond
+                .all(|&k| k == 0 || kick(f, k).is_none_or(|w| w.dot(v).abs() < ALONE * q * q));
+            // Off the lines the frames on either side were on (a sudden turn or stop is on
+            // both, a slip S is S off each).
+            let off = |a: usize, b: usize| Some(at(f, j)? - (2.0 * at(a, j)? - at(b, j)?));
+            let returns = match (off(f - 1, f - 2), off(f + 1, f + 2)) {
+                (Some(l), Some(r)) => {
+                    let least = RETURNS * q / 6.0;
+                    l.length() > least
+                        && r.length() > least
+                        && (l - r).length() < AGREE * (l.length() + r.length())
+                }
+                _ => false,
             };
-            if slip {
-                out.push((f, j));
-            }
+            // Further than the joint goes in a frame there (a slip on a fast sweep is lost
+            // in it).
+            let beyond = match (at(f - 2, j), at(f + 2, j)) {
+                (Some(a), Some(b)) => q / 6.0 > (b - a).length() / 4.0,
+                _ => false,
+            };
+            alone && returns && beyond
+        };
+        if slip {
+            out.push((f, j));
         }
     }
     out
