@@ -63,38 +63,44 @@ pub fn find_slips(skeleton: &Skeleton, frames: &[FrameObs], noise_px: f64) -> Ve
     // Every joint's track relative to the root's (the body's travel, a jump, is no slip), not a
     // number where either is not clicked.
     let gone = DVec2::splat(f64::NAN);
-    let mut rel = vec![gone; nf * nj];
-    for (o, row) in frames.iter().zip(rel.chunks_mut(nj)) {
-        let Some(root) = o.points.first().copied().flatten() else {
-            continue;
-        };
-        for (r, p) in row.iter_mut().zip(&o.points).skip(1) {
-            if let Some(p) = p {
-                *r = *p - root;
-            }
+    let click = |f: usize, j: usize| frames[f].points.get(j).copied().flatten().unwrap_or(gone);
+    let rel = |f: usize, j: usize| click(f, j) - click(f, 0);
+    let at = |f: usize, j: usize| Some(rel(f, j)).filter(|p| p.is_finite());
+    // The fourth difference of joint j's track centred on frame f (not a number unless its five
+    // frames are clicked; none at the first two frames and the last two).
+    let kick_at = |f: usize, j: usize| {
+        if f < 2 || f + 2 >= nf {
+            return gone;
         }
-    }
-    let at = |f: usize, j: usize| Some(rel[f * nj + j]).filter(|p| p.is_finite());
+        fourth_difference(&[f - 2, f - 1, f, f + 1, f + 2].map(|g| rel(g, j)))
+    };
     // A track relative to the root has the noise of two clicks.
     let threshold =
         SLIP_SIGMAS * 70f64.sqrt() * noise_px.max(MIN_NOISE_PX) * std::f64::consts::SQRT_2;
     let (big, half) = (threshold * threshold, 0.25 * threshold * threshold);
-    // The fourth difference of joint j's track centred on each frame, where its five frames are
-    // clicked (none at the first two frames and the last two); the joints whose kick is over the
-    // threshold; per frame, how many joints kick at all, and at least half as much.
-    let mut kicks = vec![gone; nf * nj];
+    // The joints whose kick is over the threshold; per frame, how many joints kick at all, and at
+    // least half as much. Five frames' tracks at a time (a shot's worth of them costs more to
+    // allocate, page by page, than to work out).
+    let mut window = vec![gone; 5 * nj];
+    for f in 0..4 {
+        for j in 1..nj {
+            window[(f + 1) * nj + j] = rel(f, j);
+        }
+    }
     let mut over = Vec::new();
     let mut counts = vec![(0usize, 0usize); nf];
-    for f in 2..nf - 2 {
+    for (f, count) in counts.iter_mut().enumerate().take(nf - 2).skip(2) {
+        window.copy_within(nj.., 0);
         for j in 1..nj {
-            let w = [f - 2, f - 1, f, f + 1, f + 2].map(|g| rel[g * nj + j]);
-            let v = fourth_difference(&w);
-            kicks[f * nj + j] = v;
+            window[4 * nj + j] = rel(f + 2, j);
+        }
+        for j in 1..nj {
+            let v = fourth_difference(&[0, 1, 2, 3, 4].map(|k| window[k * nj + j]));
             let l2 = v.length_squared();
             if l2.is_finite() {
-                counts[f].0 += 1;
+                count.0 += 1;
                 if l2 > half {
-                    counts[f].1 += 1;
+                    count.1 += 1;
                     if l2 > big {
                         over.push((f, j));
                     }
@@ -102,13 +108,17 @@ pub fn find_slips(skeleton: &Skeleton, frames: &[FrameObs], noise_px: f64) -> Ve
             }
         }
     }
-    let row = |f: usize| kicks[f * nj..(f + 1) * nj].iter().filter(|v| v.is_finite());
     // The root's own: a slip of its moves every other track by the same, the other way; its
     // kick is the other joints' median one (coordinate by coordinate), turned round. Worked out
     // only where most of them kick at least half as much as a slip would (a root's slip shows
     // so: see below).
+    let row = |f: usize| {
+        (1..nj)
+            .map(move |j| kick_at(f, j))
+            .filter(|v| v.is_finite())
+    };
     let root_kick = |f: usize| -> Option<DVec2> {
-        let (n, halfway) = counts[f];
+        let (n, halfway) = *counts.get(f)?;
         if n < 3 || (halfway as f64) < ROOT_SHARE * n as f64 {
             return None;
         }
@@ -119,7 +129,7 @@ pub fn find_slips(skeleton: &Skeleton, frames: &[FrameObs], noise_px: f64) -> Ve
         if j == 0 {
             root_kick(f)
         } else {
-            Some(kicks[f * nj + j]).filter(|v| v.is_finite())
+            Some(kick_at(f, j)).filter(|v| v.is_finite())
         }
     };
     // The root's kicks over the threshold, then the other joints', frame by frame.
@@ -150,7 +160,7 @@ pub fn find_slips(skeleton: &Skeleton, frames: &[FrameObs], noise_px: f64) -> Ve
             continue;
         }
         let slip = if j == 0 {
-            let shared = row(f).filter(|&&w| (w + v).length() < 0.5 * q).count();
+            let shared = row(f).filter(|&w| (w + v).length() < 0.5 * q).count();
             shared as f64 >= ROOT_SHARE * row(f).count() as f64
         } else {
             // Alone: no joint beside it kicks along with it (the root's kick is in every
