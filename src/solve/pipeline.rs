@@ -275,8 +275,8 @@ fn solve_clicks(
     )
 }
 
-/// How many times [`without_slips`] looks again once the slips it found are bridged (a slip
-/// beside another, in time or in the figure, shows only once the other is gone).
+/// How many times [`without_slips`] looks, each time on the clicks with the slips found before
+/// bridged (a slip beside another, in time or in the figure, shows only once the other is gone).
 const SLIP_ROUNDS: usize = 3;
 
 /// The clicks without the slips of [`find_slips`] for click noise `noise_px` (none looked for
@@ -294,14 +294,14 @@ fn without_slips(
         found.retain(|&(f, _)| !held[f]);
         found
     };
-    let mut slips = find(clicked);
-    if slips.is_empty() {
-        return None;
-    }
-    let mut cleaned = without(clicked, &slips);
-    let mut bridged = bridge_gaps(skeleton, &cleaned).map(|b| b.0);
-    for _ in 1..SLIP_ROUNDS {
-        let more: Vec<(usize, usize)> = find(bridged.as_deref().unwrap_or(&cleaned))
+    let mut slips: Vec<(usize, usize)> = Vec::new();
+    // The clicks without the slips found so far, and those bridged.
+    let mut now: Option<(Vec<FrameObs>, Option<Vec<FrameObs>>)> = None;
+    for _ in 0..SLIP_ROUNDS {
+        let looked = now.as_ref().map_or(clicked, |(cleaned, bridged)| {
+            bridged.as_deref().unwrap_or(cleaned)
+        });
+        let more: Vec<(usize, usize)> = find(looked)
             .into_iter()
             .filter(|s| slips.binary_search(s).is_err())
             .collect();
@@ -310,10 +310,11 @@ fn without_slips(
         }
         slips.extend(more);
         slips.sort_unstable();
-        cleaned = without(clicked, &slips);
-        bridged = bridge_gaps(skeleton, &cleaned).map(|b| b.0);
+        let cleaned = without(clicked, &slips);
+        let bridged = bridge_gaps(skeleton, &cleaned).map(|b| b.0);
+        now = Some((cleaned, bridged));
     }
-    Some((cleaned, bridged, slips))
+    now.map(|(cleaned, bridged)| (cleaned, bridged, slips))
 }
 
 /// The smoothing strength for an estimated click noise of `noise_px`: none below

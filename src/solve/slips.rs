@@ -22,6 +22,7 @@
 use glam::DVec2;
 
 use super::smooth::fourth_difference;
+use super::temporal::click;
 use super::FrameObs;
 use crate::skeleton::Skeleton;
 
@@ -63,8 +64,8 @@ pub fn find_slips(skeleton: &Skeleton, frames: &[FrameObs], noise_px: f64) -> Ve
     // Every joint's track relative to the root's (the body's travel, a jump, is no slip), not a
     // number where either is not clicked.
     let gone = DVec2::splat(f64::NAN);
-    let click = |f: usize, j: usize| frames[f].points.get(j).copied().flatten().unwrap_or(gone);
-    let rel = |f: usize, j: usize| click(f, j) - click(f, 0);
+    let clicked = |f: usize, j: usize| click(&frames[f], j).unwrap_or(gone);
+    let rel = |f: usize, j: usize| clicked(f, j) - clicked(f, 0);
     let at = |f: usize, j: usize| Some(rel(f, j)).filter(|p| p.is_finite());
     // The fourth difference of joint j's track centred on frame f (not a number unless its five
     // frames are clicked; none at the first two frames and the last two).

@@ -97,7 +97,7 @@ impl TemporalParams {
     }
 }
 
-fn click(obs: &super::FrameObs, j: usize) -> Option<DVec2> {
+pub(crate) fn click(obs: &super::FrameObs, j: usize) -> Option<DVec2> {
     obs.points
         .get(j)
         .copied()
