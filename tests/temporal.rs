@@ -83,6 +83,20 @@ fn mean_error(s: &Shot, poses: &[celcap::solve::FramePose]) -> f64 {
     sum / n as f64
 }
 
+/// [`mean_error`] of frame `f` of `s` alone.
+fn frame_error(s: &Shot, poses: &[celcap::solve::FramePose], f: usize) -> f64 {
+    mean_error(
+        &Shot {
+            skel: s.skel.clone(),
+            worlds: vec![s.worlds[f].clone()],
+            obs: Vec::new(),
+            times: Vec::new(),
+            view: s.view,
+        },
+        &poses[f..=f],
+    )
+}
+
 #[test]
 fn smoothing_beats_the_per_frame_answer_on_noisy_clicks() {
     let s = shot("jumping_jacks.bvh", 45.0, 1.0, 3, 125);
@@ -572,26 +586,14 @@ fn held_drawings_and_snaps_are_not_blurred() {
     };
     let default = solve(None);
     let paper = solve(Some(0.0));
-    let frame_error = |poses: &[celcap::solve::FramePose], f: usize| {
-        mean_error(
-            &Shot {
-                skel: held.skel.clone(),
-                worlds: vec![held.worlds[f].clone()],
-                obs: Vec::new(),
-                times: Vec::new(),
-                view: held.view,
-            },
-            &poses[f..=f],
-        )
-    };
     let n = held.worlds.len();
     let paper_mean: f64 = (0..n)
-        .map(|f| frame_error(&paper.solution.poses, f))
+        .map(|f| frame_error(&held, &paper.solution.poses, f))
         .sum::<f64>()
         / n as f64;
     let held_mean: f64 = (0..n)
         .filter(|f| f % 12 != 0 && f % 12 != 11)
-        .map(|f| frame_error(&default.solution.poses, f))
+        .map(|f| frame_error(&held, &default.solution.poses, f))
         .sum::<f64>()
         / (n - 6) as f64;
     assert!(
@@ -601,7 +603,7 @@ fn held_drawings_and_snaps_are_not_blurred() {
     // The poses are some 360 mm apart per joint; a blurred snap is off by a good part of that.
     // (Here 17-29 mm against 22 mm; forcing a 5 px smoothing blurs even the holds, 28 mm.)
     for f in [11, 12, 23, 24] {
-        let e = frame_error(&default.solution.poses, f);
+        let e = frame_error(&held, &default.solution.poses, f);
         assert!(
             e < 1.5 * paper_mean,
             "frame {f} next to a snap: {e} mm (per-frame answer {paper_mean} mm on average)"
@@ -1408,19 +1410,10 @@ fn a_click_slipped_onto_another_line_is_left_out_and_bridged() {
     );
     // Each slipped frame's pose is as good as the clean solve's there.
     for &(f, _, _) in &slips {
-        let one = |poses: &[celcap::solve::FramePose]| {
-            mean_error(
-                &Shot {
-                    skel: s.skel.clone(),
-                    worlds: vec![s.worlds[f].clone()],
-                    obs: Vec::new(),
-                    times: Vec::new(),
-                    view: s.view,
-                },
-                &poses[f..=f],
-            )
-        };
-        let (c, e) = (one(&clean.solution.poses), one(&solved.solution.poses));
+        let (c, e) = (
+            frame_error(&s, &clean.solution.poses, f),
+            frame_error(&s, &solved.solution.poses, f),
+        );
         assert!(e < c + 5.0, "frame {f}: {e} mm against {c} mm clean");
     }
 }
